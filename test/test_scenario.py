@@ -141,7 +141,10 @@ def test_flat_terrain_with_explicit_cones_and_no_fly():
             'limits': {'max_climb_deg': 25, 'ceiling_m': None}}
     sc = scenario_from_dict(data)
     env = sc.environment
-    assert env.terrain.shape == (21, 41) and env.origin == (47.4, 8.5, 400.0)
+    # The 300 m peak with sigma_x 100 m would be flattened by up to 27 m on 50 m cells:
+    # from_dem refines them 4 times (12.5 m), over the same extent.
+    assert env.terrain.shape == (81, 161) and env.terrain.extent == (0.0, 2000.0, 0.0, 1000.0)
+    assert env.origin == (47.4, 8.5, 400.0)
     assert env.terrain.height(0.0, 0.0) == pytest.approx(50.0)           # DEM + h_min
     assert len(env.cones) == 2 and env.cones[1].base_z == pytest.approx(50.0)
     assert env.no_fly[0].z_max == 500.0 and env.no_fly[0].z_min == -math.inf

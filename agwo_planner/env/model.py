@@ -25,6 +25,22 @@ import numpy as np
 #: of its height at ``sqrt(ln 20) * sigma``.
 CONE_RADIUS_FACTOR = math.sqrt(math.log(20.0))
 
+#: Largest error, in metres, allowed between a Gaussian peak of eq. 2 and its bilinear
+#: interpolation between grid nodes (the surface the search sees), as an absolute floor.
+#: :meth:`Environment.from_dem` refines the grid until the bound
+#: ``h * (dx**2 / (4 * sigma_x**2) + dy**2 / (4 * sigma_y**2))`` (the bilinear interpolation
+#: error bound with ``max |d2f/dx2| = 2 h / sigma_x**2``; it is reached when the summit is at
+#: a cell centre) is at most ``max(PEAK_SAMPLING_ERROR_M, PEAK_SAMPLING_ERROR_FRACTION * h)``.
+PEAK_SAMPLING_ERROR_M = 1.0
+
+#: Relative part of the allowed peak sampling error (1 % of the peak height h_i).
+PEAK_SAMPLING_ERROR_FRACTION = 0.01
+
+#: Largest number of grid nodes :meth:`Environment.from_dem` may create when it refines the
+#: grid for a narrow peak (4 million nodes: 32 MB per height grid); a peak that needs more
+#: is rejected with a ValueError instead of being silently flattened.
+MAX_REFINED_NODES = 4_000_000
+
 
 def _finite(name, value):
     value = float(value)
@@ -350,6 +366,128 @@ def crash_probability(d, z, cones_arr, d_t_min, d_t_max):
     return np.where(depth >= 0.0, p, 0.0)
 
 
+def peak_sampling_error(peak, dx, dy):
+    """
+    Return a bound on how far node sampling at spacing ``dx, dy`` can flatten a peak.
+
+    The bilinear interpolation of ``f`` errs by at most ``dx**2 / 8 * max |f_xx| +
+    dy**2 / 8 * max |f_yy|``; for the eq. 2 term ``max |f_xx| = 2 h / sigma_x**2``, so the
+    bound is ``h * (dx**2 / (4 sigma_x**2) + dy**2 / (4 sigma_y**2))``, reached (to first
+    order) when the summit lies at a cell centre.
+
+    Parameters
+    ----------
+    peak : GaussianPeak
+        The peak.
+    dx, dy : float
+        Node spacing in metres.
+
+    Returns
+    -------
+    float
+        The error bound in metres (0 for a peak of height <= 0).
+
+    """
+    h = max(peak.height, 0.0)
+    return h * ((dx / peak.sigma_x) ** 2 + (dy / peak.sigma_y) ** 2) / 4.0
+
+
+def peak_sampling_tolerance(peak):
+    """
+    Return the sampling error allowed for a peak (see :data:`PEAK_SAMPLING_ERROR_M`).
+
+    Parameters
+    ----------
+    peak : GaussianPeak
+        The peak.
+
+    Returns
+    -------
+    float
+        ``max(PEAK_SAMPLING_ERROR_M, PEAK_SAMPLING_ERROR_FRACTION * h)`` in metres.
+
+    """
+    return max(PEAK_SAMPLING_ERROR_M, PEAK_SAMPLING_ERROR_FRACTION * peak.height)
+
+
+def peak_refinement_factor(dem, peaks, h_min=0.0):
+    """
+    Return the integer factor by which the DEM's cells must be split to sample the peaks.
+
+    Peaks that cannot rise above the ``DEM + h_min`` surface by more than their tolerance
+    near their centre (within 3 sigma), or whose tail stays below it over the whole grid,
+    need nothing.
+
+    Parameters
+    ----------
+    dem : Grid
+        The DEM.
+    peaks : sequence of GaussianPeak
+        The eq. 2 peaks.
+    h_min : float
+        H_min of eq. 1.
+
+    Returns
+    -------
+    int
+        1 when the grid is fine enough.
+
+    Raises
+    ------
+    ValueError
+        Naming the peak, its sigma, the cell size and :data:`MAX_REFINED_NODES` when the
+        refined grid would be larger than that.
+
+    """
+    ny, nx = dem.shape
+    xs, ys = dem.node_coordinates()
+    xmin, xmax, ymin, ymax = dem.extent
+    factor = 1
+    for k, peak in enumerate(peaks):
+        tol = peak_sampling_tolerance(peak)
+        # Largest value of the eq. 2 term anywhere on the grid (at the nearest grid point).
+        u = (min(max(peak.x, xmin), xmax) - peak.x) / peak.sigma_x
+        v = (min(max(peak.y, ymin), ymax) - peak.y) / peak.sigma_y
+        if peak.height * math.exp(-(u * u + v * v)) <= tol:
+            continue
+        cols = (xs >= peak.x - 3 * peak.sigma_x) & (xs <= peak.x + 3 * peak.sigma_x)
+        rows = (ys >= peak.y - 3 * peak.sigma_y) & (ys <= peak.y + 3 * peak.sigma_y)
+        if cols.any() and rows.any():
+            ground = float(dem.heights[np.ix_(rows, cols)].min()) + h_min
+            if peak.height <= ground + tol:
+                continue
+        need = math.ceil(math.sqrt(peak_sampling_error(peak, dem.dx, dem.dy) / tol) - 1e-9)
+        if need <= factor:
+            continue
+        nodes = ((nx - 1) * need + 1) * ((ny - 1) * need + 1)
+        if nodes > MAX_REFINED_NODES:
+            raise ValueError(
+                f'peak {k} at ({peak.x:g}, {peak.y:g}) m, height {peak.height:g} m, with '
+                f'sigma_x = {peak.sigma_x:g} m, sigma_y = {peak.sigma_y:g} m is too narrow for '
+                f'the terrain cell of {dem.dx:g} x {dem.dy:g} m: sampling it within '
+                f'{tol:g} m needs cells of {dem.dx / need:.3g} x {dem.dy / need:.3g} m, '
+                f'{nodes} grid nodes, more than the limit MAX_REFINED_NODES = '
+                f'{MAX_REFINED_NODES}; use wider sigmas, a smaller map or a finer DEM')
+        factor = need
+    return factor
+
+
+def _refine(dem, factor):
+    """Return the DEM resampled bilinearly on nodes ``factor`` times denser (exact)."""
+    ny, nx = dem.shape
+    xmin, xmax, ymin, ymax = dem.extent
+    xs = np.linspace(xmin, xmax, (nx - 1) * factor + 1)
+    ys = np.linspace(ymin, ymax, (ny - 1) * factor + 1)
+    gx, gy = np.meshgrid(xs, ys)
+    # The refined map must not end short of the original one by a rounding error.
+    dx, dy = dem.dx / factor, dem.dy / factor
+    while dem.x0 + (len(xs) - 1) * dx < xmax:
+        dx = np.nextafter(dx, math.inf)
+    while dem.y0 + (len(ys) - 1) * dy < ymax:
+        dy = np.nextafter(dy, math.inf)
+    return Grid(dem.height(gx, gy), dem.x0, dem.y0, float(dx), float(dy))
+
+
 @dataclass(frozen=True)
 class Environment:
     """
@@ -377,6 +515,11 @@ class Environment:
         Exact map -> WGS84 conversion ``geodetic(x, y) -> (lat, lon)`` when the map frame is
         a shifted projected CRS (rasters); without it, consumers use the ENU tangent plane
         at ``origin``, which is off by metres at kilometres from it on a projected map.
+    peaks : tuple of GaussianPeak
+        The eq. 2 peaks fused into ``terrain``, kept so that the verifier can evaluate eq. 2
+        analytically between grid nodes (empty when the terrain was built otherwise).
+    z1 : Grid, optional
+        The un-fused eq. 1 grid ``DEM + H_min`` on the nodes of ``terrain``, if known.
 
     """
 
@@ -389,9 +532,12 @@ class Environment:
     name: str = 'environment'
     dem: Optional[Grid] = field(default=None, repr=False)
     geodetic: Optional[Callable] = field(default=None, repr=False, compare=False)
+    peaks: Tuple[GaussianPeak, ...] = field(default=(), repr=False)
+    z1: Optional[Grid] = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
         object.__setattr__(self, 'cones', tuple(self.cones))
+        object.__setattr__(self, 'peaks', tuple(self.peaks))
         object.__setattr__(self, 'no_fly', tuple(self.no_fly))
         object.__setattr__(self, 'h_min', _finite('h_min', self.h_min))
         if self.h_min < 0:
@@ -402,6 +548,12 @@ class Environment:
                  origin=None, name='environment', geodetic=None):
         """
         Fuse a DEM and Gaussian peaks into an environment (eqs. 1-3).
+
+        A peak too narrow for the DEM's cells would be flattened by sampling eq. 2 at the
+        nodes only; the grid is then refined by an integer factor (the DEM resampled
+        bilinearly, which reproduces its bilinear surface exactly) until every peak is
+        represented within ``max(PEAK_SAMPLING_ERROR_M, PEAK_SAMPLING_ERROR_FRACTION * h)``
+        (see :func:`peak_refinement_factor`), within :data:`MAX_REFINED_NODES` nodes.
 
         Parameters
         ----------
@@ -428,9 +580,19 @@ class Environment:
         Returns
         -------
         Environment
-            The fused environment.
+            The fused environment; ``dem``, ``z1`` and ``terrain`` share the (possibly
+            refined) nodes.
+
+        Raises
+        ------
+        ValueError
+            If a peak would need a grid of more than :data:`MAX_REFINED_NODES` nodes.
 
         """
+        peaks = tuple(peaks)
+        factor = peak_refinement_factor(dem, peaks, h_min)
+        if factor > 1:
+            dem = _refine(dem, factor)
         xs, ys = dem.node_coordinates()
         gx, gy = np.meshgrid(xs, ys)
         z1 = dem.heights + h_min                                           # eq. 1
@@ -438,12 +600,13 @@ class Environment:
         for peak in peaks:
             z2 += peak.evaluate(gx, gy)                                     # eq. 2
         fused = Grid(np.maximum(z1, z2), dem.x0, dem.y0, dem.dx, dem.dy)   # eq. 3
+        z1_grid = Grid(z1, dem.x0, dem.y0, dem.dx, dem.dy)
         if cones is None:
-            z1_grid = Grid(z1, dem.x0, dem.y0, dem.dx, dem.dy)
             cones = [ConeThreat.from_peak(p, base_z=float(np.nan_to_num(
                 z1_grid.height(p.x, p.y), nan=0.0))) for p in peaks
                 if z1_grid.contains(p.x, p.y) and p.height > z1_grid.height(p.x, p.y)]
-        return cls(fused, tuple(cones), tuple(no_fly), h_min, crs, origin, name, dem, geodetic)
+        return cls(fused, tuple(cones), tuple(no_fly), h_min, crs, origin, name, dem, geodetic,
+                   peaks, z1_grid)
 
     @property
     def extent(self):

@@ -1,13 +1,28 @@
 # Copyright 2026 agwo_planner contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-Dense safety verification of a path, independent of the optimizer's cost.
+Safety verification of a path, independent of the optimizer's cost.
 
-A path is checked on samples no further apart than half a terrain cell (and at
-least one per cell it crosses).  Terrain clearance is measured against the
-highest corner of the cell under each sample, which bounds the bilinear surface
-from above, so a path that passes has at least ``d_t_min`` of clearance
-everywhere on the sampled line, not only at the optimizer's samples.
+The verdict is exact or conservative everywhere on the legs, not only at samples:
+
+* No-fly cylinders (:func:`nofly_closest_approach`): for every straight leg and every
+  cylinder, the exact smallest horizontal distance from the axis to the part of the
+  3-D leg inside the cylinder's vertical extent ``[z_min, z_max]``.
+* Terrain (eq. 3, ``Z = max(Z1, Z2)``): the legs are cut into intervals no longer than
+  half a terrain cell.  On an interval the surface is bounded from above by the highest
+  corner of every grid cell the interval can touch (this bounds the bilinear grid,
+  which includes walls raised into it) and by eq. 2 evaluated analytically at the
+  interval's ends plus a Lipschitz bound on its rise in between: the gradient of
+  ``h exp(-r^2)`` is at most ``2 h / min(sigma) * g(r)`` with ``g(r) = r exp(-r^2)``,
+  whose maximum ``g(1 / sqrt 2)`` gives the global ``h sqrt(2 / e) / min(sigma)``; on an
+  interval whose normalised distance from the summit is at least ``r_lo`` the bound
+  uses ``g(max(r_lo, 1 / sqrt 2))``.  The path's altitude is linear on an interval, so
+  ``min(z_a, z_b)`` minus that bound is a lower bound of the clearance on all of it.
+  Intervals whose bound does not prove ``d_t_min`` are split (into
+  :data:`REFINE_SPLIT` pieces) until it does, until a sample itself fails, or until
+  they are shorter than :data:`MIN_INTERVAL_M`; so a path is rejected only when its
+  clearance is below ``d_t_min`` somewhere or within the remaining slack
+  (at most ``L * MIN_INTERVAL_M / 2``) of it.
 """
 
 from dataclasses import dataclass, field
@@ -16,6 +31,21 @@ from typing import Optional, Tuple
 
 from agwo_planner.planning.cost import Limits
 import numpy as np
+
+#: Each interval whose clearance bound fails is split into this many pieces per round.
+REFINE_SPLIT = 4
+
+#: Intervals are not split below this horizontal length (metres): one still failing its
+#: bound then fails the verdict (conservatively, with the bound in the message).
+MIN_INTERVAL_M = 0.05
+
+#: Largest number of intervals the refinement may create for one path; beyond it the
+#: verdict fails conservatively (never reached by paths that clear ``d_t_min`` by metres).
+MAX_REFINED_INTERVALS = 2_000_000
+
+#: Peaks whose eq. 2 term stays below this many metres over the whole path's bounding box
+#: are not evaluated; the sum of their maxima there is added to the terrain bound instead.
+PEAK_PRUNE_M = 1e-3
 
 # Failure codes, mirroring nav2's ComputePathToPose error codes where one exists.
 OK = 'OK'
@@ -49,7 +79,8 @@ class VerificationReport:
     where : tuple of float, optional
         ``(x, y, z)`` of the first failing sample.
     min_clearance_m : float
-        Smallest clearance above the highest corner of the cells under the path.
+        A lower bound of the clearance above eq. 3 everywhere on the legs (above the
+        highest corner of the cells the path touches and the analytic eq. 2).
     max_climb_deg : float
         Steepest climb or dive between consecutive samples.
     max_turn_deg : float
@@ -61,6 +92,16 @@ class VerificationReport:
         Number of samples checked.
     spacing_m : float
         Largest distance between consecutive samples.
+    refined_samples : int
+        Extra samples the terrain bound needed (included in ``n_samples``).
+    nofly_margin_m : float
+        Smallest horizontal distance from a leg (the part within a cylinder's vertical
+        extent) to a no-fly cylinder's wall; negative inside, inf without zones in reach.
+    peak_slack_m : float
+        Largest Lipschitz allowance for eq. 2 between samples on the intervals whose
+        bound was closest to failing (0 without peaks).
+    details : dict
+        Free-form extras.
 
     """
 
@@ -74,6 +115,9 @@ class VerificationReport:
     length_m: float = math.nan
     n_samples: int = 0
     spacing_m: float = math.nan
+    refined_samples: int = 0
+    nofly_margin_m: float = math.nan
+    peak_slack_m: float = math.nan
     details: dict = field(default_factory=dict, repr=False)
 
 
@@ -125,6 +169,237 @@ def turn_angles_deg(vertices):
     cos_angle = np.where(valid, (a * b).sum(1) / np.where(valid, na * nb, 1.0), 1.0)
     return np.degrees(np.arccos(np.clip(cos_angle, -1.0, 1.0)))
 
+# Chunk size (legs x zones or intervals x peaks) of the vectorized kernels, to bound memory.
+_CHUNK = 1 << 20
+
+
+def nofly_closest_approach(starts, ends, zones):
+    """
+    Return the exact closest approach of straight 3-D legs to vertical cylinders.
+
+    Only the part of each leg within a cylinder's vertical extent ``[z_min, z_max]``
+    counts; the horizontal distance from the axis is minimised on it in closed form.
+
+    Parameters
+    ----------
+    starts, ends : numpy.ndarray
+        Leg end points, shape ``(n, 3)`` each (a point is a leg with equal ends).
+    zones : numpy.ndarray
+        Cylinders as :func:`~agwo_planner.env.model.nofly_arrays` rows, shape ``(k, 5)``:
+        x, y, radius, z_min, z_max.
+
+    Returns
+    -------
+    distance : numpy.ndarray
+        Shape ``(n, k)``: the smallest horizontal distance to the axis, inf where the leg
+        never is within the vertical extent.
+    t : numpy.ndarray
+        Shape ``(n, k)``: the leg parameter in [0, 1] of the point of closest approach.
+
+    """
+    starts = np.asarray(starts, dtype=float).reshape(-1, 3)
+    ends = np.asarray(ends, dtype=float).reshape(-1, 3)
+    zones = np.asarray(zones, dtype=float).reshape(-1, 5)
+    n, k = len(starts), len(zones)
+    distance = np.full((n, k), np.inf)
+    param = np.zeros((n, k))
+    step = max(1, _CHUNK // max(k, 1))
+    for lo in range(0, n if k else 0, step):
+        a = starts[lo:lo + step, None, :]
+        d = ends[lo:lo + step, None, :] - a
+        az, dz = a[..., 2], d[..., 2]
+        # Parameter range [t_lo, t_hi] of the leg inside z_min <= z <= z_max.
+        with np.errstate(divide='ignore', invalid='ignore'):
+            t1 = (zones[:, 3] - az) / dz
+            t2 = (zones[:, 4] - az) / dz
+        level = dz == 0.0
+        within = (az >= zones[:, 3]) & (az <= zones[:, 4])
+        t_lo = np.where(level, np.where(within, 0.0, 1.0),
+                        np.maximum(0.0, np.fmin(t1, t2)))
+        t_hi = np.where(level, np.where(within, 1.0, 0.0),
+                        np.minimum(1.0, np.fmax(t1, t2)))
+        # Horizontal distance |P + t D| is smallest at t* = -P.D / |D|^2, clamped.
+        px, py = a[..., 0] - zones[:, 0], a[..., 1] - zones[:, 1]
+        dx, dy = d[..., 0], d[..., 1]
+        dd = dx * dx + dy * dy
+        moving = dd > 0.0
+        t_star = np.where(moving, -(px * dx + py * dy) / np.where(moving, dd, 1.0), 0.0)
+        t = np.minimum(np.maximum(t_star, t_lo), np.maximum(t_lo, t_hi))
+        dist = np.hypot(px + t * dx, py + t * dy)
+        distance[lo:lo + step] = np.where(t_lo <= t_hi, dist, np.inf)
+        param[lo:lo + step] = t
+    return distance, param
+
+
+def _nofly_violation(env, starts, ends):
+    """Return ``(first violating leg, zone, distance, t)`` or None, and the margin."""
+    zones = env.nofly_array()
+    if len(zones) == 0:
+        return None, math.inf
+    distance, t = nofly_closest_approach(starts, ends, zones)
+    margin = distance - zones[:, 2]
+    smallest = float(margin.min())
+    hit = margin < 0.0
+    if not hit.any():
+        return None, smallest
+    leg = int(np.flatnonzero(hit.any(axis=1))[0])
+    zone = int(np.argmin(margin[leg]))
+    return (leg, zone, float(distance[leg, zone]), float(t[leg, zone])), smallest
+
+
+def _describe_zone(env, zone):
+    z = env.no_fly[zone]
+    extent = '' if (math.isinf(z.z_min) and math.isinf(z.z_max)) else \
+        f', z in [{z.z_min:.1f}, {z.z_max:.1f}] m'
+    return f'no-fly zone {zone} (centre ({z.x:.1f}, {z.y:.1f}), radius {z.radius:.1f} m{extent})'
+
+
+class _Peaks:
+    """The eq. 2 peaks that matter within a box, as arrays, plus a bound of the rest."""
+
+    def __init__(self, env, lower, upper):
+        peaks = [p for p in getattr(env, 'peaks', ()) if p.height > 0.0]
+        arr = np.array([[p.x, p.y, p.height, p.sigma_x, p.sigma_y] for p in peaks],
+                       dtype=float).reshape(-1, 5)
+        # Largest value of each term over the box (at the box point nearest the summit);
+        # negative peaks only lower eq. 2 and are left out of the upper bound.
+        u = (np.clip(arr[:, 0], lower[0], upper[0]) - arr[:, 0]) / arr[:, 3]
+        v = (np.clip(arr[:, 1], lower[1], upper[1]) - arr[:, 1]) / arr[:, 4]
+        peak_max = arr[:, 2] * np.exp(-(u * u + v * v))
+        keep = peak_max > PEAK_PRUNE_M
+        self.rest = float(peak_max[~keep].sum())
+        self.arr = arr[keep]
+        # 2 h / min(sigma): with g(r) = r exp(-r^2) it bounds |grad| by coeff * g(r).
+        self.coeff = 2.0 * self.arr[:, 2] / np.minimum(self.arr[:, 3], self.arr[:, 4])
+
+    def _blocks(self, n):
+        step = max(1, _CHUNK // max(len(self.arr), 1))
+        return range(0, n, step), step
+
+    def value(self, x, y):
+        """Return an upper bound of eq. 2 at points (exact for the evaluated peaks)."""
+        out = np.full(len(x), self.rest)
+        if len(self.arr) == 0:
+            return out
+        blocks, step = self._blocks(len(x))
+        p = self.arr
+        for lo in blocks:
+            u = (x[lo:lo + step, None] - p[:, 0]) / p[:, 3]
+            v = (y[lo:lo + step, None] - p[:, 1]) / p[:, 4]
+            out[lo:lo + step] += (p[:, 2] * np.exp(-(u * u + v * v))).sum(axis=1)   # eq. 2
+        return out
+
+    def slope(self, a, b):
+        """Return a bound of |grad eq. 2| on every segment ``a[i] -> b[i]`` (horizontal)."""
+        out = np.zeros(len(a))
+        if len(self.arr) == 0:
+            return out
+        blocks, step = self._blocks(len(a))
+        p = self.arr
+        for lo in blocks:
+            # Segments in the peak's normalised coordinates; r_lo = distance to the summit.
+            pu = (a[lo:lo + step, None, 0] - p[:, 0]) / p[:, 3]
+            pv = (a[lo:lo + step, None, 1] - p[:, 1]) / p[:, 4]
+            du = (b[lo:lo + step, None, 0] - a[lo:lo + step, None, 0]) / p[:, 3]
+            dv = (b[lo:lo + step, None, 1] - a[lo:lo + step, None, 1]) / p[:, 4]
+            dd = du * du + dv * dv
+            t = np.clip(-(pu * du + pv * dv) / np.where(dd > 0.0, dd, 1.0), 0.0, 1.0)
+            r = np.maximum(np.hypot(pu + t * du, pv + t * dv), _R_STEEPEST)
+            out[lo:lo + step] = (self.coeff * r * np.exp(-r * r)).sum(axis=1)
+        return out
+
+
+#: g(r) = r exp(-r^2) is largest at r = 1 / sqrt(2) (where 2 g = sqrt(2 / e)).
+_R_STEEPEST = 1.0 / math.sqrt(2.0)
+
+
+def terrain_upper_bound(env, x, y, peaks=None):
+    """
+    Return an upper bound of the eq. 3 surface at points: max(grid cell maximum, eq. 2).
+
+    Parameters
+    ----------
+    env : Environment
+        The environment (its grid, and its ``peaks`` evaluated analytically).
+    x, y : numpy.ndarray
+        Coordinates in metres, shape ``(n,)``, inside the map.
+    peaks : _Peaks, optional
+        Pre-selected peaks (internal); by default those that matter near the points.
+
+    Returns
+    -------
+    numpy.ndarray
+        Heights in metres, shape ``(n,)``.
+
+    """
+    x = np.asarray(x, dtype=float).reshape(-1)
+    y = np.asarray(y, dtype=float).reshape(-1)
+    if peaks is None:
+        peaks = _Peaks(env, (x.min(), y.min()), (x.max(), y.max()))
+    return np.maximum(env.terrain.cell_max(x, y), peaks.value(x, y))
+
+
+def _interval_bound(env, peaks, a, b, z2a, z2b):
+    """Return (clearance lower bound, eq. 2 slack) on each straight interval a -> b."""
+    grid = env.terrain
+    # The interval is at most one cell long, so the cells it touches each hold a corner
+    # of its bounding box; the bilinear grid there is below those cells' highest nodes.
+    top = np.maximum(np.maximum(grid.cell_max(a[:, 0], a[:, 1]), grid.cell_max(b[:, 0], b[:, 1])),
+                     np.maximum(grid.cell_max(a[:, 0], b[:, 1]), grid.cell_max(b[:, 0], a[:, 1])))
+    slack = 0.5 * np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]) * peaks.slope(a, b)
+    top = np.maximum(top, np.maximum(z2a, z2b) + slack)
+    return np.minimum(a[:, 2], b[:, 2]) - top, slack
+
+
+def _terrain_check(env, dense, d_t_min):
+    """
+    Return ``(failure, min_bound, slack, extra)``; failure is ``(kind, point, value)``.
+
+    ``kind`` is ``'sample'`` (a sample is below d_t_min), ``'bound'`` (an interval too
+    short to split further whose bound stays below) or ``'budget'``.
+    """
+    peaks = _Peaks(env, dense[:, :2].min(axis=0), dense[:, :2].max(axis=0))
+    z2 = peaks.value(dense[:, 0], dense[:, 1])
+    clearance = dense[:, 2] - np.maximum(env.terrain.cell_max(dense[:, 0], dense[:, 1]), z2)
+    if clearance.min() < d_t_min:
+        k = int(np.flatnonzero(clearance < d_t_min)[0])
+        return ('sample', dense[k], float(clearance[k]), k), float(clearance.min()), 0.0, 0
+    a, b, z2a, z2b = dense[:-1], dense[1:], z2[:-1], z2[1:]
+    best, worst_slack, extra = math.inf, 0.0, 0
+    fractions = np.arange(1, REFINE_SPLIT)[None, :, None] / REFINE_SPLIT
+    while len(a):
+        bound, slack = _interval_bound(env, peaks, a, b, z2a, z2b)
+        bad = bound < d_t_min
+        if not bad.all():
+            k = int(np.argmin(np.where(bad, np.inf, bound)))
+            if bound[k] < best:
+                best, worst_slack = float(bound[k]), float(slack[k])
+        if not bad.any():
+            break
+        a, b, z2a, z2b = a[bad], b[bad], z2a[bad], z2b[bad]
+        short = np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]) <= MIN_INTERVAL_M
+        if short.any():
+            i = int(np.flatnonzero(short)[0])
+            low = a[i] if a[i, 2] <= b[i, 2] else b[i]
+            return ('bound', low, float(bound[bad][i]), None), best, worst_slack, extra
+        if extra + len(a) * (REFINE_SPLIT - 1) > MAX_REFINED_INTERVALS:
+            return ('budget', a[0], float(bound[bad][0]), None), best, worst_slack, extra
+        # Split every failing interval; its new samples are checked like the first ones.
+        new = a[:, None, :] + fractions * (b - a)[:, None, :]
+        flat = new.reshape(-1, 3)
+        z2n = peaks.value(flat[:, 0], flat[:, 1])
+        c = flat[:, 2] - np.maximum(env.terrain.cell_max(flat[:, 0], flat[:, 1]), z2n)
+        extra += len(flat)
+        if c.min() < d_t_min:
+            i = int(np.flatnonzero(c < d_t_min)[0])
+            return ('sample', flat[i], float(c[i]), None), min(best, float(c.min())), \
+                worst_slack, extra
+        pts = np.concatenate([a[:, None, :], new, b[:, None, :]], axis=1)
+        zz = np.concatenate([z2a[:, None], z2n.reshape(len(a), -1), z2b[:, None]], axis=1)
+        a, b = pts[:, :-1].reshape(-1, 3), pts[:, 1:].reshape(-1, 3)
+        z2a, z2b = zz[:, :-1].reshape(-1), zz[:, 1:].reshape(-1)
+    return None, best, worst_slack, extra
+
 
 def _fail(code, reason, point, **stats):
     where = None if point is None else tuple(float(v) for v in point)
@@ -161,16 +436,19 @@ def check_endpoint(env, point, d_t_min, role):
     if not env.terrain.contains(p[0], p[1]):
         return _fail(f'{upper}_OUTSIDE_MAP', f'{role} ({p[0]:.1f}, {p[1]:.1f}) is outside the '
                      f'map x in [{xmin:.1f}, {xmax:.1f}], y in [{ymin:.1f}, {ymax:.1f}]', p)
-    ground = float(env.terrain.cell_max(p[0], p[1]))
+    ground = float(terrain_upper_bound(env, p[:1], p[1:2])[0])
     if p[2] < ground + d_t_min:
         where = 'below the terrain' if p[2] < float(env.terrain.height(p[0], p[1])) \
             else 'too close to the terrain'
         return _fail(f'{upper}_OCCUPIED', f'{role} at z = {p[2]:.1f} m is {where}: the fused '
-                     f'terrain reaches {ground:.1f} m there and {d_t_min:.1f} m of clearance '
-                     f'are required', p)
-    zone = int(env.in_no_fly(p[None])[0])
-    if zone >= 0:
-        return _fail(f'{upper}_OCCUPIED', f'{role} is inside no-fly zone {zone}', p)
+                     f'terrain (eq. 3) reaches {ground:.1f} m there and {d_t_min:.1f} m of '
+                     f'clearance are required', p)
+    hit, _ = _nofly_violation(env, p[None], p[None])
+    if hit is not None:
+        _, zone, dist, _ = hit
+        return _fail(f'{upper}_OCCUPIED', f'{role} is inside {_describe_zone(env, zone)}: '
+                     f'{dist:.2f} m from its axis, {env.no_fly[zone].radius - dist:.2f} m '
+                     f'inside', p)
     return None
 
 
@@ -189,7 +467,8 @@ def verify_path(env, points, *, d_t_min, limits=Limits(), spacing=None, turn_ver
     limits : Limits
         Optional climb, turn, altitude-band and ceiling limits.
     spacing : float, optional
-        Largest sample spacing; default half the terrain cell.
+        Largest sample spacing; default half the terrain cell, at most one cell (the
+        terrain bound refines further where it needs to).
     turn_vertices : array_like, optional
         Vertices at which the turn limit applies (default: ``points`` themselves).
 
@@ -205,8 +484,9 @@ def verify_path(env, points, *, d_t_min, limits=Limits(), spacing=None, turn_ver
     if not np.all(np.isfinite(pts)):
         bad = int(np.flatnonzero(~np.all(np.isfinite(pts), axis=1))[0])
         return _fail(INVALID_PATH, f'path point {bad} is not finite', None)
-    if spacing is None:
-        spacing = 0.5 * env.terrain.cell_size
+    # Intervals of at most one cell keep the grid bound to the cells at their box corners.
+    spacing = min(0.5 * env.terrain.cell_size if spacing is None else float(spacing),
+                  env.terrain.cell_size)
     dense = densify(pts, spacing)
     steps = np.diff(dense, axis=0)
     horizontal = np.hypot(steps[:, 0], steps[:, 1])
@@ -227,22 +507,32 @@ def verify_path(env, points, *, d_t_min, limits=Limits(), spacing=None, turn_ver
         return _fail(OUTSIDE_MAP, f'path leaves the map at ({dense[k, 0]:.1f}, '
                      f'{dense[k, 1]:.1f}); the map is x in [{xmin:.1f}, {xmax:.1f}], '
                      f'y in [{ymin:.1f}, {ymax:.1f}]', dense[k], **stats)
-    ground = env.terrain.cell_max(dense[:, 0], dense[:, 1])
-    clearance = dense[:, 2] - ground
-    k_min = int(np.argmin(clearance))
-    stats['min_clearance_m'] = float(clearance[k_min])
-    if clearance[k_min] < d_t_min:
-        k = int(np.flatnonzero(clearance < d_t_min)[0])
-        return _fail(TERRAIN_CLEARANCE, f'terrain clearance {clearance[k]:.1f} m < '
-                     f'd_t_min {d_t_min:.1f} m at ({dense[k, 0]:.1f}, {dense[k, 1]:.1f}, '
-                     f'{dense[k, 2]:.1f}) (sample {k} of {len(dense)}); minimum '
-                     f'{clearance[k_min]:.1f} m', dense[k], **stats)
-    zone = env.in_no_fly(dense)
-    if (zone >= 0).any():
-        k = int(np.flatnonzero(zone >= 0)[0])
-        return _fail(NO_FLY_ZONE, f'path enters no-fly zone {int(zone[k])} at '
-                     f'({dense[k, 0]:.1f}, {dense[k, 1]:.1f}, {dense[k, 2]:.1f})', dense[k],
-                     **stats)
+    failure, bound, slack, extra = _terrain_check(env, dense, d_t_min)
+    stats.update(min_clearance_m=bound, peak_slack_m=slack, refined_samples=extra,
+                 n_samples=len(dense) + extra)
+    if failure is not None:
+        kind, point, value, k = failure
+        at = f'({point[0]:.1f}, {point[1]:.1f}, {point[2]:.1f})'
+        if kind == 'sample':
+            sample = f' (sample {k} of {len(dense)})' if k is not None else \
+                ' (between samples)'
+            reason = (f'terrain clearance {value:.1f} m < d_t_min {d_t_min:.1f} m at {at}'
+                      f'{sample}; minimum {bound:.1f} m')
+        else:
+            how = (f'on intervals of {MIN_INTERVAL_M} m' if kind == 'bound'
+                   else f'after {extra} refinement samples')
+            reason = (f'terrain clearance cannot be proven >= d_t_min {d_t_min:.1f} m near '
+                      f'{at}: its lower bound above eq. 3 there is {value:.2f} m {how}')
+        return _fail(TERRAIN_CLEARANCE, reason, point, **stats)
+    hit, margin = _nofly_violation(env, pts[:-1], pts[1:])
+    stats['nofly_margin_m'] = margin
+    if hit is not None:
+        leg, zone, dist, t = hit
+        point = pts[leg] + t * (pts[leg + 1] - pts[leg])
+        return _fail(NO_FLY_ZONE, f'path enters {_describe_zone(env, zone)} on leg {leg}: '
+                     f'closest approach {dist:.2f} m from the axis at ({point[0]:.1f}, '
+                     f'{point[1]:.1f}, {point[2]:.1f}), {env.no_fly[zone].radius - dist:.2f} m '
+                     f'inside', point, **stats)
     if limits.max_agl_m is not None:
         agl = dense[:, 2] - env.terrain.height(dense[:, 0], dense[:, 1])
         if agl.max() > limits.max_agl_m:
