@@ -313,11 +313,14 @@ def scenario_from_dict(data, *, base_dir=None, default_name='scenario', source=N
                             'd_t_max')
     optimizer = _optimizer(_optional(top, 'optimizer'))
     limits = _limits(_optional(top, 'limits'))
-    if raster is not None:
-        env = raster.environment(h_min=h_min, peaks=peaks, no_fly=no_fly, name=name)
-    else:
-        env = Environment.from_dem(dem, h_min=h_min, peaks=peaks, no_fly=no_fly,
-                                   origin=origin, name=name)
+    try:        # from_dem rejects a peak too narrow for the terrain cell
+        if raster is not None:
+            env = raster.environment(h_min=h_min, peaks=peaks, no_fly=no_fly, name=name)
+        else:
+            env = Environment.from_dem(dem, h_min=h_min, peaks=peaks, no_fly=no_fly,
+                                       origin=origin, name=name)
+    except ValueError as exc:
+        raise ScenarioError(f'peaks: {exc}', 'peaks') from None
     if cones:
         env = dataclasses.replace(env, cones=env.cones + cones)
     return Scenario(name, env, start, goal, d_t_min, d_t_max, weights, optimizer, limits,

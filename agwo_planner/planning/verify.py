@@ -141,8 +141,9 @@ def densify(points, spacing):
     points = np.asarray(points, dtype=float)
     seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
     pieces = np.maximum(1, np.ceil(seg / spacing).astype(int))
-    t = np.concatenate([np.arange(n) / n for n in pieces])
     owner = np.repeat(np.arange(len(seg)), pieces)
+    first = np.cumsum(pieces) - pieces                   # index of each leg's first sample
+    t = (np.arange(int(pieces.sum())) - first[owner]) / pieces[owner]
     dense = points[owner] + t[:, None] * (points[owner + 1] - points[owner])
     return np.vstack([dense, points[-1:]])
 
