@@ -10,7 +10,8 @@ re-checked by ``test/analytic_checker.py`` (eqs. 1-3 evaluated analytically ever
 exact cylinder distances, map bounds, ceiling).  Prints JSON: scenarios, rejected
 (``Environment.from_dem`` refused a peak), successes, failures by code, unsafe
 successes (must be 0), the worst clearance margin above eq. 3 minus d_t_min over the
-successes, the verification time on the paper scenario, and the runtime.
+successes, the time of every verification inside the plans (median, p99, max), the
+verification time on the paper scenario's default plan, and the runtime.
 """
 
 import argparse
@@ -21,6 +22,7 @@ import sys
 import time
 
 from agwo_planner.env.scenario import load_scenario, packaged_scenario_path
+from agwo_planner.planning import planner as planner_module
 from agwo_planner.planning.planner import plan, PlannerConfig
 from agwo_planner.planning.verify import verify_path
 import numpy as np
@@ -81,8 +83,27 @@ def main(argv=None):
     args = parser.parse_args(argv)
     if args.n < 1:
         parser.error(f'--n must be >= 1, got {args.n}')
-    counts = analytic_checker.run_scenarios(args.n, args.seed, pop_size=args.pop_size,
-                                            max_iter=args.max_iter)
+    calls = []
+    inner = planner_module.verify_path
+
+    def timed(*a, **k):
+        t0 = time.perf_counter()
+        report = inner(*a, **k)
+        calls.append((time.perf_counter() - t0, report.refined_samples))
+        return report
+
+    planner_module.verify_path = timed      # time every verification inside plan()
+    try:
+        counts = analytic_checker.run_scenarios(args.n, args.seed, pop_size=args.pop_size,
+                                                max_iter=args.max_iter)
+    finally:
+        planner_module.verify_path = inner
+    ms = 1e3 * np.array([c[0] for c in calls])
+    counts['verify_calls'] = {
+        'count': len(calls), 'median_ms': float(np.median(ms)) if len(ms) else None,
+        'p99_ms': float(np.percentile(ms, 99)) if len(ms) else None,
+        'max_ms': float(ms.max()) if len(ms) else None,
+        'with_refinement': int(sum(1 for c in calls if c[1] > 0))}
     counts.update(seed=args.seed, pop_size=args.pop_size, max_iter=args.max_iter,
                   paper=paper_verify_time(), python=platform.python_version())
     text = json.dumps(counts, indent=2, sort_keys=True)

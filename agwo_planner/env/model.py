@@ -10,7 +10,9 @@ nodes are bilinear.
 
 * eq. 1: ``Z1 = f(x, y) + H_min`` (the DEM plus the minimum flight altitude);
 * eq. 2: ``Z2 = sum_i h_i exp(-((x - x_i)/xs_i)^2 - ((y - y_i)/ys_i)^2)``;
-* eq. 3: ``Z = max(Z1, Z2)``, the fused terrain the UAV must clear;
+* eq. 3: ``Z = max(Z1, Z2)``, the fused terrain the UAV must clear (sampled at the nodes;
+  :meth:`Environment.from_dem` refines the nodes where a peak is too narrow for them, and
+  keeps the peaks so that the verifier can evaluate eq. 2 analytically between nodes);
 * eq. 6-7: every mountain is also a :class:`ConeThreat` whose crash probability
   is 1 within ``d_Tmin`` of the cone and falls linearly to 0 at ``d_Tmax``.
 """

@@ -21,8 +21,16 @@ The verdict is exact or conservative everywhere on the legs, not only at samples
   Intervals whose bound does not prove ``d_t_min`` are split (into
   :data:`REFINE_SPLIT` pieces) until it does, until a sample itself fails, or until
   they are shorter than :data:`MIN_INTERVAL_M`; so a path is rejected only when its
-  clearance is below ``d_t_min`` somewhere or within the remaining slack
-  (at most ``L * MIN_INTERVAL_M / 2``) of it.
+  clearance is below ``d_t_min`` somewhere or within the remaining slack of it: at most
+  ``L * MIN_INTERVAL_M / 2`` for eq. 2 (``L = sum_i h_i sqrt(2 / e) / min(sigma_i)``:
+  0.2 m for a 500 m peak with sigma 50 m), plus the climb or dive of the path over
+  :data:`MIN_INTERVAL_M` where it crosses into a higher cell.
+
+The grid part is the highest-corner bound of the fused grid, as before; with the grids of
+:meth:`~agwo_planner.env.model.Environment.from_dem` (eq. 2 sampled at the nodes, or walls
+raised into them) that is at least eq. 1 plus the node values.  A passed path therefore has
+at least ``d_t_min`` of clearance above eq. 3 (bilinear DEM + H_min, analytic eq. 2) on
+every point of its legs.
 """
 
 from dataclasses import dataclass, field
@@ -46,6 +54,12 @@ MAX_REFINED_INTERVALS = 2_000_000
 #: Peaks whose eq. 2 term stays below this many metres over the whole path's bounding box
 #: are not evaluated; the sum of their maxima there is added to the terrain bound instead.
 PEAK_PRUNE_M = 1e-3
+
+# g(r) = r exp(-r^2) is largest at r = 1 / sqrt(2) (where 2 g = sqrt(2 / e)).
+_R_STEEPEST = 1.0 / math.sqrt(2.0)
+
+# Chunk size (legs x zones or intervals x peaks) of the vectorized kernels, to bound memory.
+_CHUNK = 1 << 20
 
 # Failure codes, mirroring nav2's ComputePathToPose error codes where one exists.
 OK = 'OK'
@@ -98,8 +112,8 @@ class VerificationReport:
         Smallest horizontal distance from a leg (the part within a cylinder's vertical
         extent) to a no-fly cylinder's wall; negative inside, inf without zones in reach.
     peak_slack_m : float
-        Largest Lipschitz allowance for eq. 2 between samples on the intervals whose
-        bound was closest to failing (0 without peaks).
+        The Lipschitz allowance for eq. 2 between samples on the interval with the
+        smallest clearance bound (0 without peaks near it).
     details : dict
         Free-form extras.
 
@@ -169,9 +183,6 @@ def turn_angles_deg(vertices):
     valid = (na > 1e-9) & (nb > 1e-9)
     cos_angle = np.where(valid, (a * b).sum(1) / np.where(valid, na * nb, 1.0), 1.0)
     return np.degrees(np.arccos(np.clip(cos_angle, -1.0, 1.0)))
-
-# Chunk size (legs x zones or intervals x peaks) of the vectorized kernels, to bound memory.
-_CHUNK = 1 << 20
 
 
 def nofly_closest_approach(starts, ends, zones):
@@ -308,10 +319,6 @@ class _Peaks:
             r = np.maximum(np.hypot(pu + t * du, pv + t * dv), _R_STEEPEST)
             out[lo:lo + step] = (self.coeff * r * np.exp(-r * r)).sum(axis=1)
         return out
-
-
-#: g(r) = r exp(-r^2) is largest at r = 1 / sqrt(2) (where 2 g = sqrt(2 / e)).
-_R_STEEPEST = 1.0 / math.sqrt(2.0)
 
 
 def terrain_upper_bound(env, x, y, peaks=None):
