@@ -5,7 +5,8 @@
 import math
 from pathlib import Path
 
-from agwo_planner.env.model import ConeThreat, Environment, GaussianPeak, Grid, NoFlyZone
+from agwo_planner.env.model import (ConeThreat, Environment, GaussianPeak, Grid, NoFlyZone,
+                                    resample_node_mask)
 from agwo_planner.planning.planner import PlannerConfig
 from agwo_planner.ros import conversions as conv
 from agwo_planner.ros import params
@@ -192,8 +193,12 @@ def test_walls_reach_the_ceiling_and_keep_threats():
     assert conv.wall_height(env, d_t_max=1.0, z_margin_m=1.0, altitudes=(9000.0,)) == 9000.0
     assert conv.wall_height(env, d_t_max=1.0, z_margin_m=1.0, ceiling_m=77.0) == 77.0
     walled = conv.add_walls(env, blocked, top)
-    assert walled.terrain.heights[2, 3] == top
-    np.testing.assert_array_equal(walled.terrain.heights[~blocked], env.terrain.heights[~blocked])
+    # The 50 m peak with sigma 10 m made from_dem refine the 10 m cells: the wall covers
+    # every fine node of the cells around the blocked node.
+    fine = resample_node_mask(blocked, env.terrain)
+    assert env.terrain.shape != blocked.shape and fine.sum() > blocked.sum()
+    assert (walled.terrain.heights[fine] == top).all()
+    np.testing.assert_array_equal(walled.terrain.heights[~fine], env.terrain.heights[~fine])
     assert walled.cones == env.cones and isinstance(walled, Environment)
 
 

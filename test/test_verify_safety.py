@@ -190,3 +190,21 @@ def test_random_scenarios_never_report_an_unsafe_success():
     assert counts['unsafe_successes'] == 0, counts['unsafe']
     assert counts['successes'] >= 200, counts
     assert math.isfinite(counts['worst_margin_m']) and counts['worst_margin_m'] >= 0.0
+
+
+def test_walls_on_refined_nodes_are_at_least_the_coarse_walls():
+    rng = np.random.default_rng(5)
+    coarse = Grid(rng.uniform(0, 30, (6, 8)), 0.0, 0.0, 50.0, 50.0)
+    blocked = rng.random((6, 8)) < 0.15
+    blocked[2, 3] = True
+    env = Environment.from_dem(coarse, peaks=[GaussianPeak(120.0, 130.0, 200.0, 30.0, 30.0)])
+    assert env.terrain.shape != coarse.shape
+    fine = model.resample_node_mask(blocked, env.terrain)
+    walled_fine = Grid(np.where(fine, 500.0, env.terrain.heights), env.terrain.x0,
+                       env.terrain.y0, env.terrain.dx, env.terrain.dy)
+    walled_coarse = Grid(np.where(blocked, 500.0, coarse.heights), 0.0, 0.0, 50.0, 50.0)
+    xy = rng.uniform(0, [350.0, 250.0], size=(4000, 2)).T
+    assert (walled_fine.height(*xy) >= walled_coarse.height(*xy) - 1e-9).all()
+    np.testing.assert_array_equal(model.resample_node_mask(blocked, coarse), blocked)
+    with pytest.raises(ValueError, match='mask must be'):
+        model.resample_node_mask(np.zeros(5, bool), env.terrain)

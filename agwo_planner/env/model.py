@@ -490,6 +490,46 @@ def _refine(dem, factor):
     return Grid(dem.height(gx, gy), dem.x0, dem.y0, float(dx), float(dy))
 
 
+def resample_node_mask(mask, grid):
+    """
+    Return a node mask given on a coarser grid of the same extent on ``grid``'s nodes.
+
+    For masks of nodes to raise into walls after :meth:`Environment.from_dem` refined the
+    grid: a node of ``grid`` is set when a corner of the coarse cell holding it is set,
+    so that the walls on the fine nodes are at least as high everywhere as on the coarse
+    ones (the coarse surface is bilinear on every fine cell; raising nodes only adds).
+
+    Parameters
+    ----------
+    mask : numpy.ndarray
+        bool mask of shape ``(my, mx)`` over the nodes of a grid with ``grid.extent``.
+    grid : Grid
+        The target grid.
+
+    Returns
+    -------
+    numpy.ndarray
+        bool mask of ``grid.shape`` (``mask`` itself when the shapes already agree).
+
+    Raises
+    ------
+    ValueError
+        If ``mask`` is not 2-D with at least 2 x 2 nodes.
+
+    """
+    mask = np.asarray(mask, dtype=bool)
+    if mask.shape == grid.shape:
+        return mask
+    if mask.ndim != 2 or mask.shape[0] < 2 or mask.shape[1] < 2:
+        raise ValueError(f'mask must be a 2-D array of at least 2 x 2 nodes, got {mask.shape}')
+    xmin, xmax, ymin, ymax = grid.extent
+    coarse = Grid(np.zeros(mask.shape), xmin, ymin, (xmax - xmin) / (mask.shape[1] - 1),
+                  (ymax - ymin) / (mask.shape[0] - 1))
+    gx, gy = np.meshgrid(*grid.node_coordinates())
+    i, j, _, _ = coarse._cell(gx, gy)
+    return mask[j, i] | mask[j, i + 1] | mask[j + 1, i] | mask[j + 1, i + 1]
+
+
 @dataclass(frozen=True)
 class Environment:
     """

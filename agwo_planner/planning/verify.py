@@ -524,8 +524,8 @@ def verify_path(env, points, *, d_t_min, limits=Limits(), spacing=None, turn_ver
         if kind == 'sample':
             sample = f' (sample {k} of {len(dense)})' if k is not None else \
                 ' (between samples)'
-            reason = (f'terrain clearance {value:.1f} m < d_t_min {d_t_min:.1f} m at {at}'
-                      f'{sample}; minimum {bound:.1f} m')
+            reason = (f'terrain clearance {value:.2f} m < d_t_min {d_t_min:.2f} m at {at}'
+                      f'{sample}; minimum {bound:.2f} m')
         else:
             how = (f'on intervals of {MIN_INTERVAL_M} m' if kind == 'bound'
                    else f'after {extra} refinement samples')

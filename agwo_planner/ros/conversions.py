@@ -31,7 +31,8 @@ from dataclasses import dataclass
 import math
 from typing import Optional, Tuple
 
-from agwo_planner.env.model import ConeThreat, Environment, Grid, NoFlyZone
+from agwo_planner.env.model import (ConeThreat, Environment, Grid, NoFlyZone,
+                                    resample_node_mask)
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
@@ -793,7 +794,8 @@ def add_walls(env, blocked, height):
     env : Environment
         The fused environment.
     blocked : numpy.ndarray
-        bool mask of the terrain's shape.
+        bool mask of the terrain's shape, or of the DEM's nodes before
+        :meth:`Environment.from_dem` refined them.
     height : float
         Wall height in metres.
 
@@ -804,5 +806,6 @@ def add_walls(env, blocked, height):
 
     """
     t = env.terrain
+    blocked = resample_node_mask(blocked, t)       # from_dem may have refined the nodes
     heights = np.where(blocked, np.maximum(t.heights, height), t.heights)
     return dataclasses.replace(env, terrain=Grid(heights, t.x0, t.y0, t.dx, t.dy))

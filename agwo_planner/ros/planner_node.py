@@ -592,7 +592,7 @@ class PlannerNode(LifecycleNode):
         config = settings.planner
         blocked = source.blocked
         for role, point in (('start', start), ('goal', goal)):
-            if blocked is not None and _touches_blocked(env.terrain, blocked, point):
+            if blocked is not None and _touches_blocked(source.dem, blocked, point):
                 return failed(f'{role.upper()}_OCCUPIED', f'{role} ({point[0]:.1f}, '
                               f'{point[1]:.1f}) is in or next to a map cell that is unknown or '
                               'occupied', tuple(point))
