@@ -60,7 +60,9 @@ def test_tables_and_plot(speed, tmp_path):
 def test_synthetic_environment_and_random_cones():
     paper = load_scenario(packaged_scenario_path('paper'))
     env = synthetic_environment(100, paper.peaks)
-    assert env.terrain.shape == (100, 100)
+    # 202 m cells would flatten the paper's narrowest peak (sigma_x 1000 m) by up to 47 m,
+    # more than 1 % of its 3200 m: from_dem halves them.
+    assert env.terrain.shape == (199, 199)
     assert env.extent == pytest.approx((0.0, 20000.0, 0.0, 20000.0))
     assert env.terrain.heights.max() > 3000.0 and len(env.cones) == len(paper.peaks)
     cones = random_cones(env, 5, 1)

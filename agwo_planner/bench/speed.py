@@ -450,6 +450,7 @@ def run_speed_benchmark(*, quick=False, repeat=None, max_iter=None, pop_sizes=No
                 tracemalloc.stop()
             row = _point(big, (0.0, 10000.0, 3000.0), (20000.0, 10000.0, 2000.0), base, repeat)
             sweeps['dem_size'].append({'value': value, 'nodes': value * value,
+                                       'grid_nodes': big.terrain.heights.size,
                                        'cell_m': big.terrain.dx, 'env_build_s': build_s,
                                        'env_peak_mb': build_peak, **row})
             del big
