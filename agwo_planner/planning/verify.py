@@ -110,7 +110,8 @@ class VerificationReport:
         Extra samples the terrain bound needed (included in ``n_samples``).
     nofly_margin_m : float
         Smallest horizontal distance from a leg (the part within a cylinder's vertical
-        extent) to a no-fly cylinder's wall; negative inside, inf without zones in reach.
+        extent) to a no-fly cylinder's wall, over the legs whose bounding box comes within
+        two radii of the axis; negative inside, inf when no leg comes that close.
     peak_slack_m : float
         The Lipschitz allowance for eq. 2 between samples on the interval with the
         smallest clearance bound (0 without peaks near it).
@@ -246,17 +247,28 @@ def nofly_closest_approach(starts, ends, zones):
 def _nofly_violation(env, starts, ends):
     """Return ``(first violating leg, zone, distance, t)`` or None, and the margin."""
     zones = env.nofly_array()
-    if len(zones) == 0:
-        return None, math.inf
-    distance, t = nofly_closest_approach(starts, ends, zones)
-    margin = distance - zones[:, 2]
-    smallest = float(margin.min())
-    hit = margin < 0.0
-    if not hit.any():
-        return None, smallest
-    leg = int(np.flatnonzero(hit.any(axis=1))[0])
-    zone = int(np.argmin(margin[leg]))
-    return (leg, zone, float(distance[leg, zone]), float(t[leg, zone])), smallest
+    lo_xy = np.minimum(starts[:, :2], ends[:, :2])
+    hi_xy = np.maximum(starts[:, :2], ends[:, :2])
+    lo_z = np.minimum(starts[:, 2], ends[:, 2])
+    hi_z = np.maximum(starts[:, 2], ends[:, 2])
+    smallest, first = math.inf, None
+    for k, zone in enumerate(zones):
+        # Only legs whose box reaches within a radius of the axis and into the vertical
+        # extent can come closer than the radius; those beyond two radii are not computed.
+        reach = 2.0 * zone[2]
+        near = np.all((lo_xy <= zone[:2] + reach) & (hi_xy >= zone[:2] - reach), axis=1)
+        near &= (hi_z >= zone[3]) & (lo_z <= zone[4])
+        legs = np.flatnonzero(near)
+        if len(legs) == 0:
+            continue
+        distance, t = nofly_closest_approach(starts[legs], ends[legs], zone[None])
+        margin = distance[:, 0] - zone[2]
+        smallest = min(smallest, float(margin.min()))
+        hit = np.flatnonzero(margin < 0.0)
+        if len(hit) and (first is None or legs[hit[0]] < first[0]):
+            i = hit[0]
+            first = (int(legs[i]), k, float(distance[i, 0]), float(t[i, 0]))
+    return first, smallest
 
 
 def _describe_zone(env, zone):
@@ -283,6 +295,8 @@ class _Peaks:
         self.arr = arr[keep]
         # 2 h / min(sigma): with g(r) = r exp(-r^2) it bounds |grad| by coeff * g(r).
         self.coeff = 2.0 * self.arr[:, 2] / np.minimum(self.arr[:, 3], self.arr[:, 4])
+        # Global bound: sum_i h_i sqrt(2 / e) / min(sigma_i).
+        self.lipschitz = float(self.coeff.sum()) * _R_STEEPEST * math.exp(-0.5)
 
     def _blocks(self, n):
         step = max(1, _CHUNK // max(len(self.arr), 1))
@@ -347,16 +361,23 @@ def terrain_upper_bound(env, x, y, peaks=None):
     return np.maximum(env.terrain.cell_max(x, y), peaks.value(x, y))
 
 
-def _interval_bound(env, peaks, a, b, z2a, z2b):
+def _interval_bound(env, peaks, a, b, z2a, z2b, d_t_min):
     """Return (clearance lower bound, eq. 2 slack) on each straight interval a -> b."""
     grid = env.terrain
     # The interval is at most one cell long, so the cells it touches each hold a corner
     # of its bounding box; the bilinear grid there is below those cells' highest nodes.
     top = np.maximum(np.maximum(grid.cell_max(a[:, 0], a[:, 1]), grid.cell_max(b[:, 0], b[:, 1])),
                      np.maximum(grid.cell_max(a[:, 0], b[:, 1]), grid.cell_max(b[:, 0], a[:, 1])))
-    slack = 0.5 * np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]) * peaks.slope(a, b)
-    top = np.maximum(top, np.maximum(z2a, z2b) + slack)
-    return np.minimum(a[:, 2], b[:, 2]) - top, slack
+    half = 0.5 * np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
+    low, peak_top = np.minimum(a[:, 2], b[:, 2]), np.maximum(z2a, z2b)
+    # The global Lipschitz constant first; the local one only where that is not enough.
+    slack = half * peaks.lipschitz
+    bound = low - np.maximum(top, peak_top + slack)
+    tight = np.flatnonzero(bound < d_t_min)
+    if len(tight) and len(peaks.arr):
+        slack[tight] = half[tight] * peaks.slope(a[tight], b[tight])
+        bound[tight] = low[tight] - np.maximum(top[tight], peak_top[tight] + slack[tight])
+    return bound, slack
 
 
 def _terrain_check(env, dense, d_t_min):
@@ -376,7 +397,7 @@ def _terrain_check(env, dense, d_t_min):
     best, worst_slack, extra = math.inf, 0.0, 0
     fractions = np.arange(1, REFINE_SPLIT)[None, :, None] / REFINE_SPLIT
     while len(a):
-        bound, slack = _interval_bound(env, peaks, a, b, z2a, z2b)
+        bound, slack = _interval_bound(env, peaks, a, b, z2a, z2b, d_t_min)
         bad = bound < d_t_min
         if not bad.all():
             k = int(np.argmin(np.where(bad, np.inf, bound)))
