@@ -138,8 +138,9 @@ def test_analytic_peak_between_nodes_is_seen_by_the_verdict():
     assert verify_path(Environment(flattened), low, d_t_min=10.0).ok    # without the peaks
     high = np.array([[0.0, 1050.0, 512.0], [2000.0, 1050.0, 512.0]])
     ok = verify_path(env, high, d_t_min=10.0)
-    # Refined only until the bound proves d_t_min (the true minimum is 12 m).
-    assert ok.ok and 10.0 <= ok.min_clearance_m <= 12.0 and ok.refined_samples > 0
+    # Refined only until the bound proves d_t_min (the true minimum is 12 m, at a sample).
+    assert ok.ok and ok.min_clearance_m == pytest.approx(12.0) and ok.refined_samples > 0
+    assert 10.0 <= ok.clearance_bound_m <= 12.0
     failure = check_endpoint(env, (1050.0, 1050.0, 505.0), 10.0, 'goal')
     assert failure.code == 'GOAL_OCCUPIED' and 'reaches 500.0 m' in failure.reason
 

@@ -93,8 +93,8 @@ class VerificationReport:
     where : tuple of float, optional
         ``(x, y, z)`` of the first failing sample.
     min_clearance_m : float
-        A lower bound of the clearance above eq. 3 everywhere on the legs (above the
-        highest corner of the cells the path touches and the analytic eq. 2).
+        Smallest clearance at the samples (including those the terrain bound added) above
+        the highest corner of the cell under each and above the analytic eq. 2.
     max_climb_deg : float
         Steepest climb or dive between consecutive samples.
     max_turn_deg : float
@@ -106,6 +106,10 @@ class VerificationReport:
         Number of samples checked.
     spacing_m : float
         Largest distance between consecutive samples.
+    clearance_bound_m : float
+        A proven lower bound of that clearance everywhere on the legs; it is only
+        tightened until it proves ``d_t_min``, so it can be well below the true minimum
+        far above the terrain.
     refined_samples : int
         Extra samples the terrain bound needed (included in ``n_samples``).
     nofly_margin_m : float
@@ -130,6 +134,7 @@ class VerificationReport:
     length_m: float = math.nan
     n_samples: int = 0
     spacing_m: float = math.nan
+    clearance_bound_m: float = math.nan
     refined_samples: int = 0
     nofly_margin_m: float = math.nan
     peak_slack_m: float = math.nan
@@ -382,17 +387,20 @@ def _interval_bound(env, peaks, a, b, z2a, z2b, d_t_min):
 
 def _terrain_check(env, dense, d_t_min):
     """
-    Return ``(failure, min_bound, slack, extra)``; failure is ``(kind, point, value)``.
+    Return ``(failure, sample_min, bound_min, slack, extra)``.
 
-    ``kind`` is ``'sample'`` (a sample is below d_t_min), ``'bound'`` (an interval too
-    short to split further whose bound stays below) or ``'budget'``.
+    ``failure`` is None or ``(kind, point, value, sample index or None)`` with ``kind``
+    ``'sample'`` (a sample is below d_t_min), ``'bound'`` (an interval too short to split
+    further whose bound stays below) or ``'budget'``; ``sample_min`` is the smallest
+    clearance at the samples, ``bound_min`` the proven lower bound on the intervals.
     """
     peaks = _Peaks(env, dense[:, :2].min(axis=0), dense[:, :2].max(axis=0))
     z2 = peaks.value(dense[:, 0], dense[:, 1])
     clearance = dense[:, 2] - np.maximum(env.terrain.cell_max(dense[:, 0], dense[:, 1]), z2)
-    if clearance.min() < d_t_min:
+    sample_min = float(clearance.min())
+    if sample_min < d_t_min:
         k = int(np.flatnonzero(clearance < d_t_min)[0])
-        return ('sample', dense[k], float(clearance[k]), k), float(clearance.min()), 0.0, 0
+        return ('sample', dense[k], float(clearance[k]), k), sample_min, sample_min, 0.0, 0
     a, b, z2a, z2b = dense[:-1], dense[1:], z2[:-1], z2[1:]
     best, worst_slack, extra = math.inf, 0.0, 0
     fractions = np.arange(1, REFINE_SPLIT)[None, :, None] / REFINE_SPLIT
@@ -406,28 +414,30 @@ def _terrain_check(env, dense, d_t_min):
         if not bad.any():
             break
         a, b, z2a, z2b = a[bad], b[bad], z2a[bad], z2b[bad]
+        bound = bound[bad]
         short = np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]) <= MIN_INTERVAL_M
-        if short.any():
-            i = int(np.flatnonzero(short)[0])
+        if short.any() or extra + len(a) * (REFINE_SPLIT - 1) > MAX_REFINED_INTERVALS:
+            i = int(np.flatnonzero(short)[0]) if short.any() else 0
             low = a[i] if a[i, 2] <= b[i, 2] else b[i]
-            return ('bound', low, float(bound[bad][i]), None), best, worst_slack, extra
-        if extra + len(a) * (REFINE_SPLIT - 1) > MAX_REFINED_INTERVALS:
-            return ('budget', a[0], float(bound[bad][0]), None), best, worst_slack, extra
+            kind = 'bound' if short.any() else 'budget'
+            return (kind, low, float(bound[i]), None), sample_min, min(best, float(bound[i])), \
+                worst_slack, extra
         # Split every failing interval; its new samples are checked like the first ones.
         new = a[:, None, :] + fractions * (b - a)[:, None, :]
         flat = new.reshape(-1, 3)
         z2n = peaks.value(flat[:, 0], flat[:, 1])
         c = flat[:, 2] - np.maximum(env.terrain.cell_max(flat[:, 0], flat[:, 1]), z2n)
         extra += len(flat)
+        sample_min = min(sample_min, float(c.min()))
         if c.min() < d_t_min:
             i = int(np.flatnonzero(c < d_t_min)[0])
-            return ('sample', flat[i], float(c[i]), None), min(best, float(c.min())), \
+            return ('sample', flat[i], float(c[i]), None), sample_min, sample_min, \
                 worst_slack, extra
         pts = np.concatenate([a[:, None, :], new, b[:, None, :]], axis=1)
         zz = np.concatenate([z2a[:, None], z2n.reshape(len(a), -1), z2b[:, None]], axis=1)
         a, b = pts[:, :-1].reshape(-1, 3), pts[:, 1:].reshape(-1, 3)
         z2a, z2b = zz[:, :-1].reshape(-1), zz[:, 1:].reshape(-1)
-    return None, best, worst_slack, extra
+    return None, sample_min, best, worst_slack, extra
 
 
 def _fail(code, reason, point, **stats):
@@ -536,9 +546,9 @@ def verify_path(env, points, *, d_t_min, limits=Limits(), spacing=None, turn_ver
         return _fail(OUTSIDE_MAP, f'path leaves the map at ({dense[k, 0]:.1f}, '
                      f'{dense[k, 1]:.1f}); the map is x in [{xmin:.1f}, {xmax:.1f}], '
                      f'y in [{ymin:.1f}, {ymax:.1f}]', dense[k], **stats)
-    failure, bound, slack, extra = _terrain_check(env, dense, d_t_min)
-    stats.update(min_clearance_m=bound, peak_slack_m=slack, refined_samples=extra,
-                 n_samples=len(dense) + extra)
+    failure, sample_min, bound, slack, extra = _terrain_check(env, dense, d_t_min)
+    stats.update(min_clearance_m=sample_min, clearance_bound_m=bound, peak_slack_m=slack,
+                 refined_samples=extra, n_samples=len(dense) + extra)
     if failure is not None:
         kind, point, value, k = failure
         at = f'({point[0]:.1f}, {point[1]:.1f}, {point[2]:.1f})'
@@ -546,7 +556,7 @@ def verify_path(env, points, *, d_t_min, limits=Limits(), spacing=None, turn_ver
             sample = f' (sample {k} of {len(dense)})' if k is not None else \
                 ' (between samples)'
             reason = (f'terrain clearance {value:.2f} m < d_t_min {d_t_min:.2f} m at {at}'
-                      f'{sample}; minimum {bound:.2f} m')
+                      f'{sample}; minimum {sample_min:.2f} m')
         else:
             how = (f'on intervals of {MIN_INTERVAL_M} m' if kind == 'bound'
                    else f'after {extra} refinement samples')
