@@ -5,15 +5,21 @@
 
 * ``agwo mission upload --plan plan.json --url udpout:127.0.0.1:14550 --autopilot
   ardupilot|px4 [--origin lat,lon,alt] [--alt-frame relative|absolute|terrain]
-  [--end rtl|land|none] [--speed m/s] [--clear] [--start]``
+  [--end return|rtl|land|none] [--speed m/s] [--clear] [--start] [--json FILE]``
 * ``agwo mission download --url ... [--out FILE]``
-* ``agwo mission export --plan plan.json --format qgc-plan|wpl --out FILE``
+* ``agwo mission export --plan plan.json --format qgc-plan|wpl --out FILE [--json FILE]``
 
-The dense path is thinned and the thinned polyline, flown as straight legs, is
-verified again before any item is built (``is_safe``, from the planner's verifier
-through :func:`planner_hooks`).  Exit codes: 0 success; 1 failure (failed plan,
-unsafe or unverifiable path, upload rejected or timed out); 2 bad input (message on
-stderr, no traceback).  pymavlink is imported only when a command needs the link.
+What flies is what was verified: the dense path is thinned within a horizontal and a
+vertical deviation bound, and the thinned polyline, flown as straight legs with a
+track envelope, must pass the planner's verifier, never exceed the path's largest
+crash probability and cost at most ``--cost-tolerance`` more (eq. 4).  Then the whole
+flight is checked (:func:`agwo_planner.mavlink.flight.verify_flight`): the takeoff
+column at home (the vehicle's, on upload), the leg to the first waypoint, and the end
+action (``return``: a planned return path; ``rtl``: the autopilot's return at its RTL
+altitude; ``land``; ``none``: hold at the goal).  Exit codes: 0 success; 1 failure
+(failed plan, unsafe or unverifiable mission or flight, home too far, upload rejected or
+timed out); 2 bad input (message on stderr, no traceback).  pymavlink is imported only
+when a command needs the link.
 """
 
 import argparse
@@ -24,13 +30,18 @@ import sys
 import threading
 
 from agwo_planner.mavlink.export import write_mission_file
+from agwo_planner.mavlink.flight import (build_verified, DEFAULT_COST_TOLERANCE,
+                                         DEFAULT_ENVELOPE_H_M, DEFAULT_ENVELOPE_V_M,
+                                         DEFAULT_MAX_HOME_OFFSET_M, FlightModel,
+                                         MissionRefused, plan_return_path)
 from agwo_planner.mavlink.geodesy import GeoPoint
-from agwo_planner.mavlink.items import (AltFrame, Autopilot, build_mission, DEFAULT_MAX_ITEMS,
-                                        EndAction, MAV_AUTOPILOT_ARDUPILOTMEGA,
-                                        MAV_AUTOPILOT_PX4, MAV_CMD_DO_CHANGE_SPEED,
-                                        MAV_CMD_NAV_LAND, MAV_CMD_NAV_RETURN_TO_LAUNCH,
-                                        MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT)
-from agwo_planner.mavlink.thinning import DEFAULT_TOLERANCE_M, UnsafePathError
+from agwo_planner.mavlink.items import (AltFrame, Autopilot, DEFAULT_MAX_ITEMS, EndAction,
+                                        MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_PX4,
+                                        MAV_CMD_DO_CHANGE_SPEED, MAV_CMD_NAV_LAND,
+                                        MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_CMD_NAV_TAKEOFF,
+                                        MAV_CMD_NAV_WAYPOINT)
+from agwo_planner.mavlink.thinning import (DEFAULT_MAX_DEVIATION_H_M,
+                                           DEFAULT_MAX_DEVIATION_V_M)
 import numpy as np
 
 EXIT_OK = 0
@@ -94,14 +105,14 @@ def plan_to_geodetic(plan):
 
 def planner_hooks(plan):
     """
-    Return ``(is_safe, terrain_alt)`` from the planner for a plan, each possibly None.
+    Return ``(model, terrain_alt)`` from the planner for a plan, each possibly None.
 
-    The one place that knows the planner's API (still settling): it rebuilds the
-    plan's environment from the plan file's ``environment`` source (``scenario`` or
-    ``dem`` with ``h_min``) and wraps
-    ``agwo_planner.planning.verify.verify_polyline(env, points, d_t_min=..., limits=...)``
-    (a report with ``.ok`` and ``.reason``) with the plan's ``d_t_min`` and ``limits``.
-    ``terrain_alt(xy (k, 2)) -> (k,)`` is the raw DEM's height when there is one.
+    The one place that knows the planner's API: it rebuilds the plan's environment from
+    the plan file's ``environment`` source (``scenario`` or ``dem`` with ``h_min``) and
+    wraps it, with the plan's ``d_t_min``, ``d_t_max``, ``limits`` and cost weights, in a
+    :class:`~agwo_planner.mavlink.flight.FlightModel` (envelope and cost tolerance are
+    set by the caller).  ``terrain_alt(xy (k, 2)) -> (k,)`` is the raw DEM's height
+    (map z) when there is one.
 
     Parameters
     ----------
@@ -111,8 +122,8 @@ def planner_hooks(plan):
     Returns
     -------
     tuple
-        ``(is_safe or None, terrain_alt or None)``; ``(None, None)`` when the planner
-        is not importable or the plan does not say where its environment came from.
+        ``(dict of FlightModel arguments or None, terrain_alt or None)``; ``(None, None)``
+        when the plan does not say where its environment came from.
 
     Raises
     ------
@@ -123,26 +134,24 @@ def planner_hooks(plan):
     source = plan.get('environment')
     if not isinstance(source, dict) or not ({'scenario', 'dem'} & set(source)):
         return None, None
-    try:
-        from agwo_planner.planning.cost import Limits
-        from agwo_planner.planning.verify import verify_polyline
-    except ImportError:
-        return None, None
+    from agwo_planner.planning.cost import CostWeights, Limits
+
     try:
         env = _plan_environment(json.dumps(source, sort_keys=True))
         limits = Limits(**(plan.get('limits') or {}))
-        d_t_min = float(plan.get('d_t_min', 10.0))
+        config = plan.get('config') or {}
+        weights = CostWeights(float(config.get('fuel_weight', 1.0)),
+                              float(config.get('threat_weight', 10.0)),
+                              float(config.get('fuel_per_km', 1.0)))
+        model = {'env': env, 'd_t_min': float(plan.get('d_t_min', 10.0)),
+                 'd_t_max': float(plan.get('d_t_max', config.get('d_t_max', 300.0))),
+                 'limits': limits, 'weights': weights}
     except (OSError, TypeError, ValueError) as exc:
         raise ValueError(f"cannot rebuild the plan's environment from {source}: {exc}") \
             from None
-
-    def is_safe(points):
-        report = verify_polyline(env, points, d_t_min=d_t_min, limits=limits)
-        return bool(report.ok), str(report.reason)
-
     dem = getattr(env, 'dem', None)
     terrain_alt = None if dem is None else (lambda xy: dem.height(xy[:, 0], xy[:, 1]))
-    return is_safe, terrain_alt
+    return model, terrain_alt
 
 
 # --- argument parsing ------------------------------------------------------------------
@@ -173,6 +182,20 @@ def _finite(text):
     return value
 
 
+def _nonnegative(text):
+    value = _finite(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f'expected a number >= 0, got {text!r}')
+    return value
+
+
+def _pair(text):
+    parts = str(text).split(',')
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f'expected H,V (two numbers), got {text!r}')
+    return tuple(_nonnegative(p) for p in parts)
+
+
 def _count(text):
     try:
         value = int(text)
@@ -193,24 +216,44 @@ def _add_build_options(parser, *, autopilot_required):
                              'or px4 (no home slot)'
                              + ('' if autopilot_required else '; default ardupilot'))
     parser.add_argument('--origin', type=_geo, metavar='LAT,LON,ALT',
-                        help="geodetic origin of the map frame (default: the plan's); "
-                             'write --origin=-35.36,149.16,584 for a negative latitude')
-    parser.add_argument('--home-alt', type=_finite, metavar='M',
-                        help='ground altitude at home (the start), same datum as the origin '
-                             "(default: the terrain under the start, else the origin's "
-                             'altitude)')
+                        help='geodetic origin of the map frame, ALT = AMSL altitude of map '
+                             "z = 0 (default: the plan's); write --origin=-35.36,149.16,584 "
+                             'for a negative latitude')
     parser.add_argument('--alt-frame', choices=[f.value for f in AltFrame],
                         default=AltFrame.RELATIVE.value,
-                        help='altitude reference (default relative to home)')
+                        help='altitude reference: relative (to home, default), absolute '
+                             '(AMSL = origin altitude + map z) or terrain (above the DEM)')
     parser.add_argument('--end', choices=[e.value for e in EndAction],
-                        default=EndAction.RTL.value, help='end action (default rtl)')
+                        default=EndAction.RETURN.value,
+                        help='end action: return (default: a return path goal -> start planned '
+                             'and verified like the mission, then land at the start), rtl '
+                             "(the autopilot's return at its RTL altitude, accepted only when "
+                             'that climb, straight leg home and descent pass verification), '
+                             'land (at the goal: descent and landing spot verified) or none '
+                             '(the vehicle holds at the last waypoint)')
     parser.add_argument('--speed', type=_positive, metavar='M/S',
                         help='ground speed set by DO_CHANGE_SPEED after takeoff')
     parser.add_argument('--max-items', type=int, default=DEFAULT_MAX_ITEMS,
                         help=f'largest number of mission items (default {DEFAULT_MAX_ITEMS})')
-    parser.add_argument('--tolerance', type=_finite, default=DEFAULT_TOLERANCE_M, metavar='M',
-                        help='path thinning tolerance in metres '
-                             f'(default {DEFAULT_TOLERANCE_M:g})')
+    parser.add_argument('--max-dev-h', type=_nonnegative, default=DEFAULT_MAX_DEVIATION_H_M,
+                        metavar='M', help='largest horizontal distance of the planned path to '
+                        f'the mission legs (default {DEFAULT_MAX_DEVIATION_H_M:g} m)')
+    parser.add_argument('--max-dev-v', type=_nonnegative, default=DEFAULT_MAX_DEVIATION_V_M,
+                        metavar='M', help='largest vertical distance of the planned path to '
+                        f'the mission legs (default {DEFAULT_MAX_DEVIATION_V_M:g} m)')
+    parser.add_argument('--envelope', type=_pair, default=(DEFAULT_ENVELOPE_H_M,
+                                                           DEFAULT_ENVELOPE_V_M),
+                        metavar='H,V', help='track envelope checked around every leg: '
+                        'horizontal and vertical half-width in metres (default '
+                        f'{DEFAULT_ENVELOPE_H_M:g},{DEFAULT_ENVELOPE_V_M:g}; ArduPilot SITL '
+                        'stayed within 3.1 m / 0.2 m)')
+    parser.add_argument('--cost-tolerance', type=_nonnegative, default=DEFAULT_COST_TOLERANCE,
+                        metavar='FRACTION', help="largest excess of the mission's eq. 4 cost "
+                        f"over the path's (default {DEFAULT_COST_TOLERANCE:g} = "
+                        f'{100 * DEFAULT_COST_TOLERANCE:g} %%)')
+    parser.add_argument('--json', metavar='FILE', dest='json_out',
+                        help='write the verification report (deviation, crash probability, '
+                             'cost, every leg of the flight) as JSON, also on refusal')
 
 
 def _add_link_options(parser):
@@ -257,6 +300,15 @@ def add_parser(subparsers):
                                            'and compare')
     _add_build_options(up, autopilot_required=True)
     _add_link_options(up)
+    up.add_argument('--max-home-offset', type=_nonnegative, default=DEFAULT_MAX_HOME_OFFSET_M,
+                    metavar='M', help="largest horizontal distance of the vehicle's home from "
+                    f"the plan's start (default {DEFAULT_MAX_HOME_OFFSET_M:g} m); farther "
+                    'is refused (exit 1) unless --allow-home-offset')
+    up.add_argument('--allow-home-offset', action='store_true',
+                    help='accept a home farther from the start: the takeoff there and the leg '
+                         'to the first waypoint are verified like the rest')
+    up.add_argument('--state-timeout', type=_positive, default=3.0, metavar='S',
+                    help="wait for the vehicle's home and RTL altitude (default 3)")
     up.add_argument('--clear', action='store_true', help='MISSION_CLEAR_ALL before uploading')
     up.add_argument('--start', action='store_true',
                     help='after the upload, set the first flight item current and send '
@@ -275,6 +327,12 @@ def add_parser(subparsers):
 
     exp = actions.add_parser('export', help='write a plan as a QGC .plan or WPL file')
     _add_build_options(exp, autopilot_required=False)
+    exp.add_argument('--home-alt', type=_finite, metavar='M',
+                     help='ground altitude AMSL at home (the start; default: the origin '
+                          'altitude + the DEM under the start, else the origin altitude)')
+    exp.add_argument('--rtl-alt', type=_nonnegative, metavar='M',
+                     help="the vehicle's RTL altitude above home (RTL_ALT / 100 or "
+                          'RTL_RETURN_ALT); required for --end rtl')
     exp.add_argument('--format', required=True, choices=FORMATS, help='file format')
     exp.add_argument('--out', required=True, metavar='FILE', help='output file')
     exp.set_defaults(func=run_export)
@@ -339,43 +397,90 @@ def load_plan(path):
     return plan
 
 
-def _build(args, is_safe):
+def _context(args, is_safe):
+    """Return the plan, origin, flight model and conversions of a build (or exit)."""
     plan = load_plan(args.plan)
     origin = args.origin or plan.get('origin')
     if origin is None:
         raise _Exit(EXIT_BAD_INPUT, f'{args.plan} has no geodetic origin (the map frame is not '
                                     'georeferenced); pass --origin lat,lon,alt')
-    hooks_safe, terrain_alt = (None, None) if is_safe is not None else planner_hooks(plan)
-    is_safe = is_safe or hooks_safe
-    if is_safe is None:
+    try:
+        model_args, terrain_alt = planner_hooks(plan)
+    except ValueError as exc:
+        raise _Exit(EXIT_BAD_INPUT, str(exc)) from None
+    if model_args is None:
         raise _Exit(EXIT_FAILURE, 'refusing to build mission items from an unverified path: '
-                                  "the planner's verifier (agwo_planner.planning.verify) is "
-                                  'not available for this plan')
+                                  "the plan's environment (scenario or DEM) is not known, so "
+                                  'the mission and the flight cannot be verified')
+    try:
+        model = FlightModel(**model_args, envelope_h_m=args.envelope[0],
+                            envelope_v_m=args.envelope[1], cost_tolerance=args.cost_tolerance)
+    except ValueError as exc:
+        raise _Exit(EXIT_BAD_INPUT, str(exc)) from None
     if args.alt_frame == AltFrame.TERRAIN.value and terrain_alt is None:
         raise _Exit(EXIT_BAD_INPUT, '--alt-frame terrain needs the terrain altitude under each '
                                     'waypoint, which is not available for this plan; use '
                                     'relative or absolute')
-    home_alt, home_source = args.home_alt, 'from --home-alt'
-    if home_alt is None and terrain_alt is not None:
-        home_alt = float(np.asarray(terrain_alt(plan['path'][:1, :2]), dtype=float)[0])
-        home_source = 'the terrain under the start'
-    elif home_alt is None:
-        home_source = "the origin's altitude"
+    to_geodetic = None if args.origin else plan_to_geodetic(plan)
+    return {'plan': plan, 'origin': origin, 'model': model, 'terrain_alt': terrain_alt,
+            'to_geodetic': to_geodetic, 'is_safe': is_safe}
+
+
+def _ground_z(ctx, xy):
+    """Return the ground (map z) under ``xy``: the DEM, else the fused terrain."""
+    if ctx['terrain_alt'] is not None:
+        value = float(np.asarray(ctx['terrain_alt'](np.asarray([xy], dtype=float)))[0])
+        if math.isfinite(value):
+            return value
+    return float(ctx['model'].env.terrain.height(xy[0], xy[1]))
+
+
+def _verified(ctx, args, *, home_xy, home_alt, home_latlon, home_source, rtl_alt,
+              allow_offset=False, max_offset=math.inf):
+    """Build and verify the mission and the whole flight; exit 1 with the reason."""
+    plan, model = ctx['plan'], ctx['model']
+    path = plan['path']
+    back = None
+    if args.end == EndAction.RETURN.value:
+        try:
+            back = plan_return_path(model.env, path[-1], path[0], plan.get('config') or {})
+        except MissionRefused as exc:
+            _write_report(args, {'ok': False, 'reason': exc.reason})
+            raise _Exit(EXIT_FAILURE, f'{exc.reason}; try --end land or --end none') from None
+        except ValueError as exc:
+            raise _Exit(EXIT_BAD_INPUT, f'cannot plan the return path: {exc}') from None
     try:
-        mission = build_mission(plan['path'], origin, is_safe=is_safe, autopilot=args.autopilot,
-                                alt_frame=args.alt_frame, home_alt_m=home_alt,
-                                end_action=args.end, speed_m_s=args.speed,
-                                terrain_alt_m=terrain_alt, max_items=args.max_items,
-                                tolerance_m=args.tolerance,
-                                to_geodetic=None if args.origin else plan_to_geodetic(plan))
-    except UnsafePathError as exc:
-        raise _Exit(EXIT_FAILURE, f'unsafe path: {exc}') from None
+        return build_verified(
+            path, model, ctx['origin'], autopilot=args.autopilot, alt_frame=args.alt_frame,
+            end_action=args.end, home_xy=home_xy, home_alt_m=home_alt, home_latlon=home_latlon,
+            home_source=home_source, max_home_offset_m=max_offset,
+            allow_home_offset=allow_offset, speed_m_s=args.speed, max_items=args.max_items,
+            max_deviation_h_m=args.max_dev_h, max_deviation_v_m=args.max_dev_v,
+            to_geodetic=ctx['to_geodetic'], terrain_alt=ctx['terrain_alt'], rtl_alt_m=rtl_alt,
+            return_path=back, extra_is_safe=ctx['is_safe'])
+    except MissionRefused as exc:
+        _write_report(args, {'ok': False, 'reason': exc.reason, **exc.report,
+                             'reason_detail': exc.reason})
+        raise _Exit(EXIT_FAILURE, exc.reason) from None
     except ValueError as exc:
         raise _Exit(EXIT_BAD_INPUT, str(exc)) from None
-    return plan, mission, home_source
 
 
-def _describe_mission(plan, mission, home_source, args, out):
+def _write_report(args, doc):
+    target = getattr(args, 'json_out', None)
+    if not target:
+        return
+    doc = dict(doc)
+    doc['plan'] = args.plan
+    try:
+        with open(target, 'w', encoding='utf-8') as f:
+            json.dump(doc, f, indent=1)
+    except OSError as exc:
+        raise _Exit(EXIT_BAD_INPUT, f'cannot write {target}: {exc.strerror}') from None
+
+
+def _describe_mission(plan, verified, args, out):
+    mission = verified.mission
     alt = {AltFrame.RELATIVE: 'relative to home', AltFrame.ABSOLUTE: 'absolute (AMSL)',
            AltFrame.TERRAIN: 'above terrain'}[mission.alt_frame]
     algo = plan.get('algorithm')
@@ -386,7 +491,22 @@ def _describe_mission(plan, mission, home_source, args, out):
     print(f'mission: {len(mission.items)} items for {mission.autopilot.value}, altitude {alt}, '
           f'end {mission.end_action.value}{speed}', file=out)
     print(f'home: {mission.home.lat:.7f}, {mission.home.lon:.7f}, ground altitude '
-          f'{mission.home.alt:.2f} m ({home_source})', file=out)
+          f'{mission.home.alt:.2f} m AMSL ({verified.home_source}), '
+          f"{verified.home_offset_m:.1f} m from the plan's start", file=out)
+    for name, fid in (('fidelity', verified.fidelity), ('return', verified.return_fidelity)):
+        if fid is None:
+            continue
+        p, c = fid['max_crash_probability'], fid['cost']
+        print(f'{name}: max deviation {fid["max_deviation_h_m"]:.2f} m horizontal (bound '
+              f'{args.max_dev_h:g}), {fid["max_deviation_v_m"]:.2f} m vertical (bound '
+              f'{args.max_dev_v:g}); max crash probability mission {p["mission"]:.4f}, path '
+              f'{p["path"]:.4f}; cost mission {c["mission"]["total"]:.4f}, path '
+              f'{c["path"]["total"]:.4f} ({100 * c["relative"]:+.2f} %, tolerance '
+              f'{100 * c["tolerance"]:g} %)', file=out)
+    legs = ', '.join(f'{leg.name} ok' for leg in verified.flight.legs)
+    envelope = verified.fidelity['envelope_m']
+    print(f'flight: verified with a {envelope["horizontal"]:g} m / {envelope["vertical"]:g} m '
+          f'track envelope: {legs}', file=out)
 
 
 def item_table(items):
@@ -518,7 +638,8 @@ def run_upload(args, *, is_safe=None, out=None, err=None):
     args : argparse.Namespace
         Parsed arguments.
     is_safe : callable, optional
-        Verifier of straight legs; default from :func:`planner_hooks`.
+        An extra verifier of straight legs every thinning must also pass (the
+        plan's own model from :func:`planner_hooks` always applies).
     out : file, optional
         Summary stream (stdout).
     err : file, optional
@@ -534,17 +655,55 @@ def run_upload(args, *, is_safe=None, out=None, err=None):
 
 
 def _upload(args, *, out, err, is_safe):
-    plan, mission, home_source = _build(args, is_safe)
-    _describe_mission(plan, mission, home_source, args, out)
+    ctx = _context(args, is_safe)
+    box = {}
 
     def job(conn, cancel, progress):
         from agwo_planner.mavlink import uploader
-        return uploader.upload_mission(conn, mission, clear=args.clear, start=args.start,
-                                       progress=progress, cancel_event=cancel,
-                                       **_link_kwargs(args))
+        from agwo_planner.mavlink.geodesy import geodetic_to_map_xy
+
+        kw = _link_kwargs(args)
+        target = uploader.wait_heartbeat(conn, target_system=kw['target_system'],
+                                         target_component=kw['target_component'],
+                                         timeout_s=kw['heartbeat_timeout_s'],
+                                         cancel_event=cancel)
+        state = uploader.read_vehicle_state(conn, target=target, autopilot=args.autopilot,
+                                            timeout_s=args.state_timeout,
+                                            retries=args.retries, cancel_event=cancel,
+                                            progress=progress)
+        if state.home is None:
+            _write_report(args, {'ok': False, 'reason': 'no home'})
+            raise _Exit(EXIT_FAILURE, 'the vehicle reports no home position yet (no position '
+                                      'fix?): the takeoff and the leg to the first waypoint '
+                                      'cannot be verified; nothing uploaded')
+        origin = ctx['origin']
+        hx, hy = geodetic_to_map_xy(state.home.lat, state.home.lon, origin, ctx['to_geodetic'])
+        rtl = state.rtl_alt_m
+        if args.end == EndAction.RTL.value and rtl is None:
+            _write_report(args, {'ok': False, 'reason': 'no RTL altitude'})
+            raise _Exit(EXIT_FAILURE, 'end action rtl: the vehicle did not report its RTL '
+                                      'altitude, so the return leg cannot be verified; use '
+                                      '--end return or --end land')
+        verified = _verified(ctx, args, home_xy=(hx, hy), home_alt=state.home.alt,
+                             home_latlon=(state.home.lat, state.home.lon),
+                             home_source="the vehicle's HOME_POSITION", rtl_alt=rtl,
+                             allow_offset=args.allow_home_offset,
+                             max_offset=args.max_home_offset)
+        box['verified'] = verified
+        _describe_mission(ctx['plan'], verified, args, out)
+        result = uploader.upload_mission(conn, verified.mission, target=target,
+                                         clear=args.clear, start=args.start,
+                                         progress=progress, cancel_event=cancel,
+                                         **{k: v for k, v in kw.items()
+                                            if k not in ('target_system', 'target_component')})
+        return result
 
     result = _run_link(args, job, err)
+    doc = box['verified'].report()
     t = result.target
+    doc['vehicle'] = {'system': t.system, 'component': t.component,
+                      'autopilot': t.autopilot_name, 'ack': result.ack}
+    _write_report(args, doc)
     print(f'vehicle: system {t.system} component {t.component} ({t.autopilot_name}, '
           f'MAV_TYPE {t.vehicle_type})', file=out)
     u = result.upload
@@ -636,7 +795,8 @@ def run_export(args, *, is_safe=None, out=None, err=None):
     args : argparse.Namespace
         Parsed arguments.
     is_safe : callable, optional
-        Verifier of straight legs; default from :func:`planner_hooks`.
+        An extra verifier of straight legs every thinning must also pass (the
+        plan's own model from :func:`planner_hooks` always applies).
     out : file, optional
         Summary stream (stdout).
     err : file, optional
@@ -652,14 +812,30 @@ def run_export(args, *, is_safe=None, out=None, err=None):
 
 
 def _export(args, *, out, err, is_safe):
-    plan, mission, home_source = _build(args, is_safe)
-    _describe_mission(plan, mission, home_source, args, out)
+    ctx = _context(args, is_safe)
+    start = ctx['plan']['path'][0]
+    ground = _ground_z(ctx, start[:2])
+    if args.home_alt is not None:
+        home_alt, source = args.home_alt, '--home-alt'
+    else:
+        home_alt = ctx['origin'].alt + ground
+        source = ('the origin altitude + the DEM under the start'
+                  if ctx['terrain_alt'] is not None else
+                  'the origin altitude + the terrain under the start')
+    if args.end == EndAction.RTL.value and args.rtl_alt is None:
+        raise _Exit(EXIT_BAD_INPUT, "--end rtl needs --rtl-alt M (the vehicle's RTL altitude "
+                                    'above home) to verify the return leg')
+    verified = _verified(ctx, args, home_xy=start[:2], home_alt=home_alt, home_latlon=None,
+                         home_source=source, rtl_alt=args.rtl_alt)
+    mission = verified.mission
+    _describe_mission(ctx['plan'], verified, args, out)
     try:
         write_mission_file(args.out, mission.items, fmt=args.format,
                            autopilot=mission.autopilot, home=mission.home,
                            hover_speed_m_s=mission.speed_m_s)
     except OSError as exc:
         raise _Exit(EXIT_BAD_INPUT, f'cannot write {args.out}: {exc.strerror}') from None
+    _write_report(args, verified.report())
     print(f'wrote {args.out} ({args.format}, {len(mission.items)} items)', file=out)
     return EXIT_OK
 

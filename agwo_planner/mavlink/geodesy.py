@@ -253,6 +253,46 @@ def global_to_map(lla, origin):
     return np.column_stack([e, n, arr[:, 2]])
 
 
+def geodetic_to_map_xy(lat, lon, origin, to_geodetic=None):
+    """
+    Return the map ``(x, y)`` of a WGS84 position (the inverse of the map's conversion).
+
+    Without ``to_geodetic`` the map is the ENU tangent plane at ``origin``
+    (:func:`global_to_map`).  With it (a raster's exact map -> WGS84 conversion), the
+    tangent-plane guess is refined by Newton steps on that conversion, the error
+    measured in the tangent plane (a few steps reach millimetres).
+
+    Parameters
+    ----------
+    lat, lon : float
+        Position in degrees.
+    origin : GeoPoint or tuple
+        Geodetic origin of the map frame.
+    to_geodetic : callable, optional
+        Exact ``(x, y) -> (lat, lon)`` of the map.
+
+    Returns
+    -------
+    tuple of float
+        ``(x, y)`` in map metres.
+
+    """
+    o = _as_origin(origin)
+    guess = global_to_map([float(lat), float(lon), o.alt], o)[0, :2]
+    if to_geodetic is None:
+        return float(guess[0]), float(guess[1])
+    target = guess.copy()
+    xy = guess.copy()
+    for _ in range(6):
+        la, lo = to_geodetic(np.array([xy[0]]), np.array([xy[1]]))
+        got = global_to_map([float(np.ravel(la)[0]), float(np.ravel(lo)[0]), o.alt], o)[0, :2]
+        step = target - got
+        xy = xy + step
+        if float(np.hypot(*step)) < 1e-4:
+            break
+    return float(xy[0]), float(xy[1])
+
+
 def deg_to_e7(deg, name='deg'):
     """
     Return MAVLink's integer degrees ``round(deg * 1e7)`` (never truncated).

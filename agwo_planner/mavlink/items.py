@@ -13,8 +13,12 @@ the flavour's framing is added:
 * PX4: no home slot, ``NAV_TAKEOFF`` at seq 0.
 
 Both then get an optional ``DO_CHANGE_SPEED``, the waypoints and an end action
-(``NAV_RETURN_TO_LAUNCH``, ``NAV_LAND`` or nothing).  Altitudes are relative to home
-by default (``z - home_alt``), absolute (AMSL, ``z``) or above terrain as options.
+(``NAV_RETURN_TO_LAUNCH``; ``NAV_LAND`` at the goal; a verified return segment as more
+waypoints and ``NAV_LAND`` where it ends; or nothing).  Map z is an altitude above the
+map's datum: ``origin.alt`` is the altitude (AMSL) of map z = 0, so an item's altitude
+is, per frame: absolute ``origin.alt + z``; relative ``origin.alt + z - home_alt`` (home's
+ground altitude AMSL, the vehicle's when it reported one); terrain ``z - terrain(x, y)``
+(the DEM under the item, map z).  :func:`item_map_z` inverts it.
 The numbers of MAV_CMD, MAV_FRAME and MAV_MISSION_RESULT are the MAVLink common
 dialect's, written out here so this module does not import pymavlink.
 """
@@ -25,8 +29,9 @@ import math
 from typing import Optional, Tuple
 
 from agwo_planner.mavlink.geodesy import deg_to_e7, e7_to_deg, GeoPoint, map_to_global
-from agwo_planner.mavlink.thinning import (DEFAULT_TOLERANCE_M, thin_path,
-                                           UnsafePathError)
+from agwo_planner.mavlink.thinning import (DEFAULT_MAX_DEVIATION_H_M,
+                                           DEFAULT_MAX_DEVIATION_V_M, thin_path,
+                                           thin_path_indices, UnsafePathError)
 import numpy as np
 
 # --- MAV_CMD (common.xml) ---------------------------------------------------------------
@@ -153,6 +158,7 @@ class EndAction(enum.Enum):
     """What the vehicle does after the last waypoint."""
 
     RTL = 'rtl'
+    RETURN = 'return'
     LAND = 'land'
     NONE = 'none'
 
@@ -352,9 +358,9 @@ class Mission:
     alt_frame : AltFrame
         Altitude reference of the waypoints.
     home : GeoPoint
-        Home position (lat, lon, altitude in the origin's datum).
+        Home position (lat, lon, ground altitude AMSL).
     origin : GeoPoint
-        Geodetic origin of the map frame.
+        Geodetic origin of the map frame (``origin.alt`` = altitude of map z = 0).
     waypoints : numpy.ndarray
         The verified thinned polyline ``(k, 3)`` in map metres, one NAV_WAYPOINT each.
     waypoint_seqs : tuple of int
@@ -365,6 +371,18 @@ class Mission:
         Speed set by ``DO_CHANGE_SPEED``, if any.
     n_path_points : int
         Number of points of the dense path the mission was thinned from.
+    keep : tuple of int
+        Indices of ``waypoints`` in the dense path.
+    home_map : tuple of float
+        Home ``(x, y, ground z)`` in map metres.
+    takeoff_z : float
+        Map z where the takeoff climb ends.
+    return_waypoints : numpy.ndarray, optional
+        The verified thinned return segment (``end_action`` return).
+    return_seqs : tuple of int
+        Sequence numbers of the return waypoints.
+    return_keep : tuple of int
+        Indices of ``return_waypoints`` in the dense return path.
 
     """
 
@@ -375,9 +393,15 @@ class Mission:
     origin: GeoPoint
     waypoints: np.ndarray = field(repr=False)
     waypoint_seqs: Tuple[int, ...] = ()
-    end_action: EndAction = EndAction.RTL
+    end_action: EndAction = EndAction.RETURN
     speed_m_s: Optional[float] = None
     n_path_points: int = 0
+    keep: Tuple[int, ...] = ()
+    home_map: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    takeoff_z: float = 0.0
+    return_waypoints: Optional[np.ndarray] = field(default=None, repr=False)
+    return_seqs: Tuple[int, ...] = ()
+    return_keep: Tuple[int, ...] = ()
 
     def __len__(self):
         return len(self.items)
@@ -387,6 +411,13 @@ class Mission:
         """Return True when ``items[0]`` is the home placeholder (ArduPilot)."""
         return self.autopilot.home_at_seq0
 
+    @property
+    def flown_waypoints(self):
+        """Return every NAV_WAYPOINT position in flight order (mission, then return)."""
+        if self.return_waypoints is None:
+            return self.waypoints
+        return np.vstack([self.waypoints, self.return_waypoints])
+
 
 def _framing_count(autopilot, end_action, speed_m_s):
     n = 1 + (1 if autopilot.home_at_seq0 else 0)            # takeoff (+ home)
@@ -395,25 +426,90 @@ def _framing_count(autopilot, end_action, speed_m_s):
     return n
 
 
+def _geodetic(points, origin, to_geodetic):
+    if to_geodetic is None:
+        return map_to_global(points, origin)
+    lat, lon = to_geodetic(points[:, 0], points[:, 1])
+    return np.column_stack([np.asarray(lat, dtype=float).reshape(-1),
+                            np.asarray(lon, dtype=float).reshape(-1), points[:, 2]])
+
+
+def _ground(terrain_alt_m, points, name):
+    if callable(terrain_alt_m):
+        ground = np.asarray(terrain_alt_m(points[:, :2]), dtype=float).reshape(-1)
+    else:
+        ground = np.asarray(terrain_alt_m, dtype=float).reshape(-1)
+    if ground.shape != (len(points),) or not np.all(np.isfinite(ground)):
+        raise ValueError(f'terrain_alt_m must give {len(points)} finite altitudes '
+                         f'(one per {name}), got shape {ground.shape}')
+    return ground
+
+
+def item_altitude(z, frame, *, origin_alt, home_alt, ground_z=None):
+    """
+    Return the item altitude of map altitudes ``z`` in an altitude frame.
+
+    Parameters
+    ----------
+    z : array_like
+        Map z (metres above the map's datum, which is ``origin_alt`` AMSL).
+    frame : AltFrame
+        The altitude frame.
+    origin_alt : float
+        AMSL altitude of map z = 0.
+    home_alt : float
+        Home's ground altitude AMSL (relative frame).
+    ground_z : array_like, optional
+        Terrain under each point in map z (terrain frame).
+
+    Returns
+    -------
+    numpy.ndarray
+        Item altitudes in metres.
+
+    """
+    z = np.asarray(z, dtype=float)
+    if frame is AltFrame.ABSOLUTE:
+        return origin_alt + z
+    if frame is AltFrame.RELATIVE:
+        return origin_alt + z - home_alt
+    return z - np.asarray(ground_z, dtype=float)
+
+
+def item_map_z(alt_m, frame, *, origin_alt, home_alt, ground_z=None):
+    """Return the map z of item altitudes: the inverse of :func:`item_altitude`."""
+    alt = np.asarray(alt_m, dtype=float)
+    if frame is AltFrame.ABSOLUTE:
+        return alt - origin_alt
+    if frame is AltFrame.RELATIVE:
+        return alt + home_alt - origin_alt
+    return alt + np.asarray(ground_z, dtype=float)
+
+
 def build_mission(path, origin, *, is_safe, autopilot, alt_frame=AltFrame.RELATIVE,
-                  home_alt_m=None, end_action=EndAction.RTL, speed_m_s=None,
+                  home_alt_m=None, end_action=EndAction.RETURN, speed_m_s=None,
                   terrain_alt_m=None, takeoff_alt_m=None, max_items=DEFAULT_MAX_ITEMS,
-                  tolerance_m=DEFAULT_TOLERANCE_M, max_deviation_m=None, to_geodetic=None):
+                  max_deviation_h_m=DEFAULT_MAX_DEVIATION_H_M,
+                  max_deviation_v_m=DEFAULT_MAX_DEVIATION_V_M, to_geodetic=None,
+                  home_xy=None, home_latlon=None, return_path=None, return_is_safe=None):
     """
     Build the mission items for a planned path.
 
     The path is thinned by :func:`thin_path` and the thinned polyline, flown as
-    straight legs, must pass ``is_safe``; no item is built from anything else.  Home
-    is the path's first point on the ground: its horizontal position at
-    ``home_alt_m``.  The vehicle takes off vertically there to the first point's
-    height and then flies one NAV_WAYPOINT per polyline point (the first one is
-    where the takeoff ends), so what it flies is the verified polyline.
+    straight legs, must pass ``is_safe``; no item is built from anything else.  Home is
+    ``home_xy`` (default the path's first point) on the ground at ``home_alt_m``.  The
+    vehicle takes off vertically there to the first point's altitude and then flies
+    one NAV_WAYPOINT per polyline point.  With ``end_action`` return, ``return_path``
+    (a verified path from the goal back to the start) is thinned the same way with
+    ``return_is_safe`` and appended, followed by NAV_LAND where it ends.  The takeoff,
+    the first leg and the end action are checked by
+    :func:`agwo_planner.mavlink.flight.verify_flight`, not here.
 
     Parameters
     ----------
     path : array_like
-        Dense path ``(n, 3)`` in map-frame metres; z is an absolute altitude in the
-        datum of ``origin.alt``.
+        Dense path ``(n, 3)`` in map-frame metres; z is above the map datum
+        (``origin.alt`` is the AMSL altitude of z = 0).
     origin : GeoPoint or tuple
         Geodetic origin ``(lat, lon, alt)`` of the map frame.
     is_safe : callable
@@ -421,29 +517,37 @@ def build_mission(path, origin, *, is_safe, autopilot, alt_frame=AltFrame.RELATI
     autopilot : Autopilot or str
         ``'ardupilot'`` (home at seq 0, takeoff at seq 1) or ``'px4'`` (no home slot).
     alt_frame : AltFrame or str
-        ``'relative'`` (default, ``z - home_alt_m``), ``'absolute'`` (``z``, for an AMSL
-        datum) or ``'terrain'`` (``z - terrain_alt_m``; ArduPilot only).
+        ``'relative'`` (default, ``origin.alt + z - home_alt_m``), ``'absolute'`` (AMSL,
+        ``origin.alt + z``) or ``'terrain'`` (``z - terrain_alt_m``; ArduPilot only).
     home_alt_m : float, optional
-        Ground altitude at home in the origin's datum; default ``origin.alt``.
+        Ground altitude AMSL at home; default ``origin.alt`` (map z = 0).
     end_action : EndAction or str
-        ``'rtl'`` (default), ``'land'`` (at the last waypoint) or ``'none'``.
+        ``'return'`` (default; needs ``return_path``), ``'rtl'``, ``'land'`` (at the last
+        waypoint) or ``'none'`` (hold at the last waypoint).
     speed_m_s : float, optional
         Ground speed set by a DO_CHANGE_SPEED after takeoff.
     terrain_alt_m : callable or array_like, optional
-        Terrain altitude under the thinned waypoints, required for ``'terrain'``: a
-        callable ``(k, 2) xy -> (k,)`` or an array aligned with the thinned polyline.
+        Terrain under the waypoints in map z, required for ``'terrain'``: a callable
+        ``(k, 2) xy -> (k,)`` (or, without a return segment, an array aligned with the
+        thinned polyline).
     takeoff_alt_m : float, optional
-        Takeoff altitude above home; default the first point's (the verified
-        polyline then starts where the takeoff ends).
+        Takeoff altitude above home; default the first point's.
     max_items : int
         Largest total number of items, framing items included.
-    tolerance_m : float
-        Douglas-Peucker tolerance of the thinning.
-    max_deviation_m : float, optional
-        Largest deviation from the dense path allowed while merging waypoints.
+    max_deviation_h_m, max_deviation_v_m : float
+        Deviation bounds of the thinning (metres; see :func:`thin_path`).
     to_geodetic : callable, optional
         Exact map -> WGS84 conversion ``(x, y) -> (lat, lon)`` for a map frame that is a
         shifted projected CRS (a raster's); default the ENU tangent plane at ``origin``.
+    home_xy : array_like, optional
+        Home ``(x, y)`` in map metres; default the path's first point.
+    home_latlon : tuple, optional
+        Home ``(lat, lon)`` as reported by the vehicle (default converted from
+        ``home_xy``).
+    return_path : array_like, optional
+        Dense verified return path ``(r, 3)`` (``end_action`` return).
+    return_is_safe : callable, optional
+        Verifier of the return segment's thinnings.
 
     Returns
     -------
@@ -477,47 +581,59 @@ def build_mission(path, origin, *, is_safe, autopilot, alt_frame=AltFrame.RELATI
     if alt_frame is AltFrame.TERRAIN and terrain_alt_m is None:
         raise ValueError("alt_frame 'terrain' needs terrain_alt_m (the terrain altitude "
                          'under each waypoint)')
+    if end_action is EndAction.RETURN and (return_path is None or return_is_safe is None):
+        raise ValueError("end_action 'return' needs return_path (a verified path from the "
+                         'goal back to the start) and return_is_safe')
     if isinstance(max_items, bool) or not isinstance(max_items, (int, np.integer)):
         raise ValueError(f'max_items must be an integer, got {max_items!r}')
     framing = _framing_count(autopilot, end_action, speed_m_s)
-    if max_items < framing + 2:
-        raise ValueError(f'max_items must be >= {framing + 2} for this mission '
-                         f'({framing} framing items and 2 waypoints), got {max_items}')
+    reserved = 2 if end_action is EndAction.RETURN else 0
+    if max_items < framing + 2 + reserved:
+        raise ValueError(f'max_items must be >= {framing + 2 + reserved} for this mission '
+                         f'({framing} framing items and {2 + reserved} waypoints), '
+                         f'got {max_items}')
 
     dense = np.asarray(path, dtype=float)
-    waypoints = thin_path(dense, is_safe, max_items=int(max_items) - framing,
-                          tolerance_m=tolerance_m, max_deviation_m=max_deviation_m)
+    keep = thin_path_indices(dense, is_safe, max_items=int(max_items) - framing - reserved,
+                             max_deviation_h_m=max_deviation_h_m,
+                             max_deviation_v_m=max_deviation_v_m)
+    waypoints = dense[keep].copy()
+    back, back_keep = None, ()
+    if end_action is EndAction.RETURN:
+        back_dense = np.asarray(return_path, dtype=float)
+        back_keep = thin_path_indices(
+            back_dense, return_is_safe, max_items=int(max_items) - framing - len(waypoints),
+            max_deviation_h_m=max_deviation_h_m, max_deviation_v_m=max_deviation_v_m)
+        back = back_dense[back_keep].copy()
+    flown = waypoints if back is None else np.vstack([waypoints, back])
 
-    if to_geodetic is None:
-        lla = map_to_global(waypoints, origin)
-    else:
-        lat, lon = to_geodetic(waypoints[:, 0], waypoints[:, 1])
-        lla = np.column_stack([np.asarray(lat, dtype=float).reshape(-1),
-                               np.asarray(lon, dtype=float).reshape(-1), waypoints[:, 2]])
+    lla = _geodetic(flown, origin, to_geodetic)
     lat_e7 = deg_to_e7(lla[:, 0], 'latitude')
     lon_e7 = deg_to_e7(lla[:, 1], 'longitude')
-    z = waypoints[:, 2]
-    if alt_frame is AltFrame.RELATIVE:
-        alts = z - home_alt
-    elif alt_frame is AltFrame.ABSOLUTE:
-        alts = z.copy()
-    else:
-        if callable(terrain_alt_m):
-            ground = np.asarray(terrain_alt_m(waypoints[:, :2]), dtype=float)
-        else:
-            ground = np.asarray(terrain_alt_m, dtype=float)
-        if ground.shape != (len(waypoints),) or not np.all(np.isfinite(ground)):
-            raise ValueError(f'terrain_alt_m must give {len(waypoints)} finite altitudes '
-                             f'(one per thinned waypoint), got shape {ground.shape}')
-        alts = z - ground
+    z = flown[:, 2]
+    ground = None
+    if alt_frame is AltFrame.TERRAIN:
+        if back is not None and not callable(terrain_alt_m):
+            raise ValueError('terrain_alt_m must be a callable (xy -> terrain) with a return '
+                             'segment')
+        ground = _ground(terrain_alt_m, flown, 'thinned waypoint')
+    alts = item_altitude(z, alt_frame, origin_alt=origin.alt, home_alt=home_alt,
+                         ground_z=ground)
 
-    first_rel = float(z[0] - home_alt)
+    hxy = dense[0, :2] if home_xy is None else np.asarray(home_xy, dtype=float).reshape(2)
+    if home_latlon is not None:
+        home_lat, home_lon = (float(v) for v in home_latlon)
+    else:
+        hlla = _geodetic(np.array([[hxy[0], hxy[1], 0.0]]), origin, to_geodetic)
+        home_lat, home_lon = float(hlla[0, 0]), float(hlla[0, 1])
+    home_ground_z = home_alt - origin.alt
+    first_rel = float(origin.alt + z[0] - home_alt)
     takeoff = first_rel if takeoff_alt_m is None else float(takeoff_alt_m)
     if not math.isfinite(takeoff) or takeoff < MIN_TAKEOFF_ALT_M:
         raise ValueError(
             f'takeoff_alt_m must be >= {MIN_TAKEOFF_ALT_M} m above home, got {takeoff:.2f} m '
-            f'(the path starts {first_rel:.2f} m above home_alt_m {home_alt:.2f}); '
-            'check home_alt_m or pass takeoff_alt_m')
+            f'(the path starts {first_rel:.2f} m above home, whose ground is at {home_alt:.2f} '
+            'm AMSL); check the home altitude or pass takeoff_alt_m')
 
     # ArduPilot Copter ignores yaw (param4) in NAV_WAYPOINT/TAKEOFF; it stores 0.  PX4
     # reads it as a heading, NaN meaning "unchanged".
@@ -530,9 +646,10 @@ def build_mission(path, origin, *, is_safe, autopilot, alt_frame=AltFrame.RELATI
 
     if autopilot.home_at_seq0:
         add(frame=MAV_FRAME_GLOBAL_INT, command=MAV_CMD_NAV_WAYPOINT, params=(0, 0, 0, 0),
-            lat_e7=int(lat_e7[0]), lon_e7=int(lon_e7[0]), alt_m=home_alt)
+            lat_e7=int(deg_to_e7(home_lat, 'latitude')),
+            lon_e7=int(deg_to_e7(home_lon, 'longitude')), alt_m=home_alt)
     # Takeoff altitude in the mission's frame (relative: above home; absolute: AMSL;
-    # terrain: above the ground under the first point, which is home's).
+    # terrain: above the ground under the first point).
     if alt_frame is AltFrame.RELATIVE:
         takeoff_alt = takeoff
     elif alt_frame is AltFrame.ABSOLUTE:
@@ -546,20 +663,26 @@ def build_mission(path, origin, *, is_safe, autopilot, alt_frame=AltFrame.RELATI
         add(frame=MAV_FRAME_MISSION, command=MAV_CMD_DO_CHANGE_SPEED,
             params=(1, speed_m_s, -1, 0))
     seqs = []
-    for k in range(len(waypoints)):
+    for k in range(len(flown)):
         seqs.append(len(items))
         add(frame=frame, command=MAV_CMD_NAV_WAYPOINT, params=(0, 0, 0, yaw),
             lat_e7=int(lat_e7[k]), lon_e7=int(lon_e7[k]), alt_m=float(alts[k]))
     if end_action is EndAction.RTL:
         add(frame=MAV_FRAME_MISSION, command=MAV_CMD_NAV_RETURN_TO_LAUNCH)
-    elif end_action is EndAction.LAND:
+    elif end_action in (EndAction.LAND, EndAction.RETURN):
         add(frame=frame, command=MAV_CMD_NAV_LAND, params=(0, 0, 0, yaw),
             lat_e7=int(lat_e7[-1]), lon_e7=int(lon_e7[-1]), alt_m=0.0)
 
-    home = GeoPoint(float(lla[0, 0]), float(lla[0, 1]), home_alt)
+    home = GeoPoint(home_lat, home_lon, home_alt)
+    n_main = len(waypoints)
     return Mission(items=tuple(items), autopilot=autopilot, alt_frame=alt_frame, home=home,
-                   origin=origin, waypoints=waypoints, waypoint_seqs=tuple(seqs),
-                   end_action=end_action, speed_m_s=speed_m_s, n_path_points=len(dense))
+                   origin=origin, waypoints=waypoints, waypoint_seqs=tuple(seqs[:n_main]),
+                   end_action=end_action, speed_m_s=speed_m_s, n_path_points=len(dense),
+                   keep=tuple(int(k) for k in keep),
+                   home_map=(float(hxy[0]), float(hxy[1]), float(home_ground_z)),
+                   takeoff_z=float(home_ground_z + takeoff),
+                   return_waypoints=back, return_seqs=tuple(seqs[n_main:]),
+                   return_keep=tuple(int(k) for k in back_keep))
 
 
 @dataclass(frozen=True)
@@ -654,6 +777,6 @@ def compare_missions(sent, received, *, home_at_seq0=False, alt_tolerance_m=0.01
 
 __all__ = [
     'AltFrame', 'Autopilot', 'build_mission', 'canonical_frame', 'compare_missions',
-    'Comparison', 'EndAction', 'Mission', 'MissionItem', 'mission_result_name',
-    'thin_path', 'UnsafePathError',
+    'Comparison', 'EndAction', 'item_altitude', 'item_map_z', 'Mission', 'MissionItem',
+    'mission_result_name', 'thin_path', 'UnsafePathError',
 ]
