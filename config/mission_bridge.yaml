@@ -19,18 +19,28 @@ mission_bridge:
     origin:
       lat: 0.0
       lon: 0.0
-      alt: 0.0                      # altitude of map z = 0
-    home_alt_source: auto           # auto (terrain under the start) | origin | parameter
-    home_alt_m: 0.0
+      alt: 0.0                      # altitude (AMSL) of map z = 0: absolute = origin.alt + z
+    # home before the vehicle reports its own (at upload the vehicle's HOME_POSITION is used)
+    home_alt_source: auto           # auto (origin.alt + terrain at start) | origin | parameter
+    home_alt_m: 0.0                 # AMSL
+    max_home_offset_m: 10.0         # vehicle home farther from the Path's start: upload refused
+    allow_home_offset: false        # ... unless true (takeoff there and first leg verified)
 
     # --- mission
     autopilot: ardupilot            # ardupilot (home at seq 0) | px4
     alt_frame: relative             # relative | absolute | terrain (ArduPilot only)
-    end_action: rtl                 # rtl | land | none
+    end_action: return              # return (planned, verified return path, then land; default)
+                                    # | rtl (only when the RTL climb, leg home and descent
+                                    # verify) | land (at the goal) | none (hold at the goal)
+    rtl_alt_m: 15.0                 # RTL altitude before the vehicle reports RTL_ALT
     speed_m_s: 0.0                  # DO_CHANGE_SPEED; 0 = none
     takeoff_alt_m: 0.0              # 0 = the first waypoint's height above home
     max_items: 100
-    tolerance_m: 2.0                # path thinning (Douglas-Peucker) tolerance
+    max_deviation_h_m: 10.0         # thinning: Path within 10 m horizontally of the legs
+    max_deviation_v_m: 5.0          # ... and 5 m vertically
+    envelope_h_m: 5.0               # track envelope verified around every leg (SITL: 3.1 m)
+    envelope_v_m: 1.0               # (SITL: 0.2 m)
+    cost_tolerance: 0.01            # mission eq. 4 cost at most 1 % above the Path's
 
     # --- link (pymavlink)
     connection_url: udpout:127.0.0.1:14550
@@ -78,6 +88,14 @@ mission_bridge:
 
     # --- verification (a scenario file sets those still at their defaults)
     d_t_min: 10.0                   # required terrain clearance
+    d_t_max: 300.0                  # eq. 7 threat distance
+    fuel_weight: 1.0                # eq. 4 weights (mission cost vs the Path's)
+    threat_weight: 10.0
+    fuel_per_km: 1.0
+    algorithm: agwo3                # planner settings of the return path (end_action return)
+    pop_size: 30
+    max_iter: 500
+    seed: 1
     max_climb_deg: 0.0              # 0 = no limit
     max_turn_deg: 0.0
     max_agl_m: 0.0

@@ -16,7 +16,7 @@ import pytest
 
 def _mission(autopilot, **kwargs):
     return build_mission(detour_path(), ORIGIN, is_safe=clearance_verifier(),
-                         autopilot=autopilot, speed_m_s=6.0, **kwargs)
+                         autopilot=autopilot, speed_m_s=6.0, **{'end_action': 'rtl', **kwargs})
 
 
 def _f32(value):

@@ -37,7 +37,7 @@ def link():
 
 def _mission(autopilot='ardupilot', **kwargs):
     return build_mission(detour_path(), ORIGIN, is_safe=clearance_verifier(),
-                         autopilot=autopilot, **kwargs)
+                         autopilot=autopilot, **{'end_action': 'rtl', **kwargs})
 
 
 def _acks(peer):

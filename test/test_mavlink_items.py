@@ -8,7 +8,8 @@ import math
 from agwo_planner.mavlink import (AltFrame, Autopilot, build_mission, compare_missions,
                                   EndAction, MissionItem, thin_path, UnsafePathError)
 from agwo_planner.mavlink import items as mi
-from agwo_planner.mavlink.thinning import douglas_peucker
+from agwo_planner.mavlink.thinning import (douglas_peucker, leg_deviation, path_deviation,
+                                           thin_path_indices)
 from mavlink_testkit import clearance_verifier, detour_path, ORIGIN
 import numpy as np
 import pymap3d
@@ -46,10 +47,11 @@ def test_corner_is_kept_when_cutting_it_is_unsafe_or_too_far():
 
     out = thin_path(path, no_cut)
     assert out.tolist() == [path[0].tolist(), corner.tolist(), path[-1].tolist()]
-    # a verifier that accepts everything merges the corner away ...
-    assert len(thin_path(path, _always_safe)) == 2
-    # ... unless merging is bounded by the deviation from the planned path
-    bounded = thin_path(path, _always_safe, max_deviation_m=5.0)
+    # a verifier that accepts everything merges the corner away with unbounded deviation ...
+    assert len(thin_path(path, _always_safe, max_deviation_h_m=1e6,
+                         max_deviation_v_m=1e6)) == 2
+    # ... but not within the default bounds (10 m / 5 m) from the planned path
+    bounded = thin_path(path, _always_safe)
     assert bounded.tolist() == [path[0].tolist(), corner.tolist(), path[-1].tolist()]
 
 
@@ -68,16 +70,25 @@ def test_result_always_passes_the_verifier(seed):
     path[:, 2] += rng.normal(0.0, 1.0, len(path))
     calls = []
     verifier = clearance_verifier(calls=calls)
-    out = thin_path(path, verifier, tolerance_m=float(rng.uniform(0.5, 20.0)))
-    assert 3 <= len(out) < len(path) // 10          # the straight line is unsafe
+    bound_h, bound_v = float(rng.uniform(5.0, 40.0)), float(rng.uniform(4.0, 8.0))
+    keep = thin_path_indices(path, verifier, max_deviation_h_m=bound_h,
+                             max_deviation_v_m=bound_v)
+    out = path[keep]
+    assert np.array_equal(out, thin_path(path, verifier, max_deviation_h_m=bound_h,
+                                         max_deviation_v_m=bound_v))
+    assert 3 <= len(out) < len(path) // 4           # the straight line is unsafe
+    dev_h, dev_v = path_deviation(path, keep)       # every dense point near its leg
+    assert dev_h <= bound_h and dev_v <= bound_v
     assert verifier(out)[0]                          # an independent re-check
     # what is returned is exactly a polyline the verifier accepted, made of path points
     assert any(ok and np.array_equal(pts, out) for pts, ok in calls)
     assert all(any(np.array_equal(p, q) for q in path) for p in out)
     assert np.array_equal(out[0], path[0]) and np.array_equal(out[-1], path[-1])
-    # no chord can be merged further without failing the verifier
+    # no chord can be merged further without failing the verifier or the bounds
     for k in range(1, len(out) - 1):
-        assert not verifier(np.delete(out, k, axis=0))[0]
+        merged = np.delete(keep, k)
+        h, v = path_deviation(path, merged)
+        assert not verifier(path[merged])[0] or h > bound_h or v > bound_v
 
 
 def test_max_items_that_cannot_be_met_raise():
@@ -96,8 +107,10 @@ def test_thin_path_argument_errors():
         thin_path(detour_path(), None)
     with pytest.raises(ValueError, match='max_items must be an integer >= 2'):
         thin_path(detour_path(), _always_safe, max_items=1)
-    with pytest.raises(ValueError, match='tolerance_m'):
-        thin_path(detour_path(), _always_safe, tolerance_m=-1.0)
+    with pytest.raises(ValueError, match='max_deviation_h_m must be a finite number'):
+        thin_path(detour_path(), _always_safe, max_deviation_h_m=-1.0)
+    with pytest.raises(ValueError, match='max_deviation_v_m'):
+        thin_path(detour_path(), _always_safe, max_deviation_v_m=math.nan)
 
 
 def test_douglas_peucker_tolerance():
@@ -106,6 +119,19 @@ def test_douglas_peucker_tolerance():
     assert douglas_peucker(path, 10.0).tolist() == [0, 100]
     kept = douglas_peucker(path, 1.0).tolist()
     assert kept[0] == 0 and kept[-1] == 100 and {49, 50} <= set(kept)
+    # the vertical bound applies to the altitude along the leg, separately
+    climb = np.column_stack([x, np.zeros_like(x), np.where(x < 50, 0.0, 3.0)])
+    assert douglas_peucker(climb, 10.0, 5.0).tolist() == [0, 100]
+    assert {49, 50} <= set(douglas_peucker(climb, 10.0, 1.0).tolist())
+
+
+def test_leg_deviation_is_horizontal_distance_and_altitude_along_the_leg():
+    a, b = np.array([0.0, 0.0, 100.0]), np.array([100.0, 0.0, 200.0])
+    pts = np.array([[50.0, 4.0, 152.0], [-10.0, 0.0, 100.0], [25.0, -3.0, 120.0]])
+    h, v = leg_deviation(pts, a, b)
+    assert h.tolist() == pytest.approx([4.0, 10.0, 3.0])
+    assert v.tolist() == pytest.approx([2.0, 0.0, 5.0])
+    assert path_deviation(np.vstack([a, pts[:1], b]), [0, 2]) == pytest.approx((4.0, 2.0))
 
 
 # --- mission items ----------------------------------------------------------------------
@@ -154,14 +180,15 @@ def test_ardupilot_mission_framing_and_values():
     assert (home.command, home.frame) == (mi.MAV_CMD_NAV_WAYPOINT, mi.MAV_FRAME_GLOBAL_INT)
     assert (home.lat_e7, home.lon_e7) == _expected_e7(path[0]) and home.alt_m == ORIGIN[2]
     assert (takeoff.command, takeoff.frame) == (mi.MAV_CMD_NAV_TAKEOFF, 6)
-    assert takeoff.alt_m == pytest.approx(path[0, 2] - ORIGIN[2], abs=1e-4)
+    # relative: origin altitude + map z - home's ground (the origin altitude by default)
+    assert takeoff.alt_m == pytest.approx(path[0, 2], abs=1e-4)
     assert (speed.command, speed.frame, speed.params) == (178, 2, (1.0, 7.5, -1.0, 0.0))
     wps = items[3:-1]
     assert [it.seq for it in wps] == list(m.waypoint_seqs)
     assert len(wps) == len(m.waypoints) and all(it.command == 16 for it in wps)
     for it, p in zip(wps, m.waypoints):
         assert (it.lat_e7, it.lon_e7) == _expected_e7(p)
-        assert it.alt_m == float(np.float32(p[2] - ORIGIN[2]))       # relative to home
+        assert it.alt_m == float(np.float32(ORIGIN[2] + p[2] - ORIGIN[2]))   # relative
         assert it.frame == mi.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT and it.params[3] == 0.0
     assert items[-1].command == mi.MAV_CMD_NAV_RETURN_TO_LAUNCH
     assert clearance_verifier()(m.waypoints)[0]
@@ -175,9 +202,10 @@ def test_px4_mission_has_no_home_slot_and_free_yaw():
     first, last = m.items[0], m.items[-1]
     assert first.seq == 0 and first.command == mi.MAV_CMD_NAV_TAKEOFF
     assert first.frame == mi.MAV_FRAME_GLOBAL_INT
-    assert first.alt_m == float(np.float32(path[0, 2]))   # absolute: home 590 + (z0 - 590)
+    # absolute = origin altitude + map z (home 590 + takeoff (584 + z0 - 590))
+    assert first.alt_m == float(np.float32(ORIGIN[2] + path[0, 2]))
     assert math.isnan(first.params[3])
-    assert all(it.alt_m == float(np.float32(p[2]))
+    assert all(it.alt_m == float(np.float32(ORIGIN[2] + p[2]))
                for it, p in zip(m.items[1:-1], m.waypoints))
     assert last.command == mi.MAV_CMD_NAV_LAND and last.alt_m == 0.0
     assert (last.lat_e7, last.lon_e7) == _expected_e7(path[-1])
@@ -199,24 +227,33 @@ def test_build_mission_refusals():
     safe = clearance_verifier()
     with pytest.raises(ValueError, match="'terrain' is not supported by PX4"):
         build_mission(path, ORIGIN, is_safe=safe, autopilot='px4', alt_frame='terrain',
-                      terrain_alt_m=np.zeros(3))
+                      terrain_alt_m=np.zeros(3), end_action='rtl')
     with pytest.raises(ValueError, match='needs terrain_alt_m'):
-        build_mission(path, ORIGIN, is_safe=safe, autopilot='ardupilot', alt_frame='terrain')
+        build_mission(path, ORIGIN, is_safe=safe, autopilot='ardupilot', alt_frame='terrain',
+                      end_action='rtl')
     with pytest.raises(ValueError, match='autopilot must be one of'):
-        build_mission(path, ORIGIN, is_safe=safe, autopilot='inav')
+        build_mission(path, ORIGIN, is_safe=safe, autopilot='inav', end_action='rtl')
     with pytest.raises(ValueError, match=r'speed_m_s must be in \(0, 100\]'):
-        build_mission(path, ORIGIN, is_safe=safe, autopilot='px4', speed_m_s=0)
+        build_mission(path, ORIGIN, is_safe=safe, autopilot='px4', speed_m_s=0,
+                      end_action='rtl')
     with pytest.raises(ValueError, match='takeoff_alt_m must be >= 1.0 m above home'):
-        build_mission(path, ORIGIN, is_safe=safe, autopilot='px4', home_alt_m=700.0)
+        build_mission(path, ORIGIN, is_safe=safe, autopilot='px4', end_action='rtl',
+                      home_alt_m=ORIGIN[2] + 800.0)
     with pytest.raises(ValueError, match='max_items must be >= 5'):
-        build_mission(path, ORIGIN, is_safe=safe, autopilot='ardupilot', max_items=4)
+        build_mission(path, ORIGIN, is_safe=safe, autopilot='ardupilot', max_items=4,
+                      end_action='rtl')
+    with pytest.raises(ValueError, match="end_action 'return' needs return_path"):
+        build_mission(path, ORIGIN, is_safe=safe, autopilot='px4', end_action='return')
+    with pytest.raises(TypeError, match='end_action'):
+        build_mission(path, ORIGIN, is_safe=safe, autopilot='px4')     # no default
     with pytest.raises(UnsafePathError):
-        build_mission(detour_path(lateral=0.0), ORIGIN, is_safe=safe, autopilot='px4')
+        build_mission(detour_path(lateral=0.0), ORIGIN, is_safe=safe, autopilot='px4',
+                      end_action='rtl')
 
 
 def test_compare_missions_frames_home_and_mismatches():
     m = build_mission(detour_path(), ORIGIN, is_safe=clearance_verifier(),
-                      autopilot='ardupilot')
+                      autopilot='ardupilot', end_action='rtl')
     sent = list(m.items)
     # what ArduPilot reports: its own home at seq 0, plain frames, centimetre altitudes
     back = [sent[0].replace(lat_e7=sent[0].lat_e7 + 500, alt_m=600.0, frame=0)]

@@ -36,7 +36,7 @@ def client():
 
 def _mission(autopilot, **kwargs):
     return build_mission(detour_path(), ORIGIN, is_safe=clearance_verifier(),
-                         autopilot=autopilot, **kwargs)
+                         autopilot=autopilot, **{'end_action': 'rtl', **kwargs})
 
 
 @pytest.mark.parametrize('flavour, options', [
@@ -75,7 +75,8 @@ def test_upload_of_many_items(autopilot, client):
     t = np.linspace(0.0, 1.0, 2000)
     path = np.column_stack([20000.0 * t, 3000.0 * np.sin(12 * t), 1500.0 + 200.0 * t])
     mission = build_mission(path, ORIGIN, is_safe=lambda p: (True, ''), autopilot='px4',
-                            tolerance_m=0.5, max_deviation_m=0.5, max_items=400)
+                            max_deviation_h_m=0.5, max_deviation_v_m=0.5, max_items=400,
+                            end_action='rtl')
     assert len(mission.items) > 100
     result = uploader.upload_mission(client(autopilot.port), mission, heartbeat_timeout_s=5.0)
     assert autopilot.successful() == list(mission.items)
@@ -95,7 +96,8 @@ def _first_drop(rng, n):
 def test_without_retries_loss_gives_the_predicted_timeout(client, seed):
     """With retries=0 the first dropped mission message decides the outcome, exactly."""
     mission = build_mission(detour_path(), ORIGIN, is_safe=clearance_verifier(),
-                            autopilot='px4', tolerance_m=50.0, max_deviation_m=80.0)
+                            autopilot='px4', max_deviation_h_m=80.0, max_deviation_v_m=80.0,
+                            end_action='rtl')
     mission_items = list(mission.items)
     n_items = len(mission_items)
     assert n_items == 7                   # the seeds above were picked for 7 items
@@ -130,7 +132,8 @@ def test_without_retries_loss_gives_the_predicted_timeout(client, seed):
 
 def test_twenty_percent_loss_both_ways_succeeds_within_retries(client):
     mission = build_mission(detour_path(), ORIGIN, is_safe=clearance_verifier(),
-                            autopilot='px4', tolerance_m=50.0, max_deviation_m=80.0)
+                            autopilot='px4', max_deviation_h_m=80.0, max_deviation_v_m=80.0,
+                            end_action='rtl')
     stats = []
     with MavsdkAutopilot(timeout_s=0.2) as ap:
         for seed in range(4):

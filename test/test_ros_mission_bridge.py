@@ -104,7 +104,7 @@ class World:
         path = self.path if path is None else path
         home = float(self.env.dem.height(path[0, 0], path[0, 1]))
         return build_mission(path, ORIGIN, is_safe=self.is_safe, home_alt_m=home,
-                             **{'autopilot': 'ardupilot', **kwargs})
+                             **{'autopilot': 'ardupilot', 'end_action': 'rtl', **kwargs})
 
 
 @pytest.fixture(scope='module')

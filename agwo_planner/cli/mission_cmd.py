@@ -307,8 +307,9 @@ def add_parser(subparsers):
     up.add_argument('--allow-home-offset', action='store_true',
                     help='accept a home farther from the start: the takeoff there and the leg '
                          'to the first waypoint are verified like the rest')
-    up.add_argument('--state-timeout', type=_positive, default=3.0, metavar='S',
-                    help="wait for the vehicle's home and RTL altitude (default 3)")
+    up.add_argument('--state-timeout', type=_positive, default=1.0, metavar='S',
+                    help="wait per request round for the vehicle's home and RTL altitude "
+                         '(default 1; --retries rounds after the first)')
     up.add_argument('--clear', action='store_true', help='MISSION_CLEAR_ALL before uploading')
     up.add_argument('--start', action='store_true',
                     help='after the upload, set the first flight item current and send '

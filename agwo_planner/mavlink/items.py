@@ -487,7 +487,7 @@ def item_map_z(alt_m, frame, *, origin_alt, home_alt, ground_z=None):
 
 
 def build_mission(path, origin, *, is_safe, autopilot, alt_frame=AltFrame.RELATIVE,
-                  home_alt_m=None, end_action=EndAction.RETURN, speed_m_s=None,
+                  home_alt_m=None, end_action, speed_m_s=None,
                   terrain_alt_m=None, takeoff_alt_m=None, max_items=DEFAULT_MAX_ITEMS,
                   max_deviation_h_m=DEFAULT_MAX_DEVIATION_H_M,
                   max_deviation_v_m=DEFAULT_MAX_DEVIATION_V_M, to_geodetic=None,
@@ -522,8 +522,9 @@ def build_mission(path, origin, *, is_safe, autopilot, alt_frame=AltFrame.RELATI
     home_alt_m : float, optional
         Ground altitude AMSL at home; default ``origin.alt`` (map z = 0).
     end_action : EndAction or str
-        ``'return'`` (default; needs ``return_path``), ``'rtl'``, ``'land'`` (at the last
-        waypoint) or ``'none'`` (hold at the last waypoint).
+        ``'return'`` (needs ``return_path``), ``'rtl'``, ``'land'`` (at the last waypoint)
+        or ``'none'`` (hold at the last waypoint); required: which one is safe depends on
+        the flight around the mission (:mod:`agwo_planner.mavlink.flight`).
     speed_m_s : float, optional
         Ground speed set by a DO_CHANGE_SPEED after takeoff.
     terrain_alt_m : callable or array_like, optional

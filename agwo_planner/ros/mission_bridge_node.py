@@ -12,9 +12,19 @@ Outputs: ``~/status`` (std_msgs/String holding JSON, transient local) and
 (std_srvs/Trigger).  Parameters: :data:`SPECS`, declared in :func:`declare_parameters`.
 
 Every Path is turned into a mission by the pure
-:func:`~agwo_planner.mavlink.items.build_mission`, whose thinned polyline, flown as
-straight legs, must pass ``verify_polyline`` on the environment; without any terrain
-the bridge refuses (``'no terrain to verify against'``) unless ``allow_unverified``.
+:func:`~agwo_planner.mavlink.flight.build_verified`, exactly as ``agwo mission`` does:
+the thinned polyline stays within ``max_deviation_h_m`` / ``max_deviation_v_m`` of the
+Path and, flown as straight legs with the track envelope (``envelope_h_m`` /
+``envelope_v_m``), must pass ``verify_path`` on the environment, never exceed the
+Path's largest crash probability and cost at most ``cost_tolerance`` more (eq. 4); the
+takeoff, the first leg and the end action (``return``: a return path planned and
+verified; ``rtl`` at the RTL altitude; ``land``; ``none``) are verified too.  A mission
+is first built with the Path's start as home (and ``rtl_alt_m``); at upload the
+vehicle's home and RTL altitude are read (``read_vehicle_state``) and the mission is
+rebuilt and re-verified with them: no home, a home farther than ``max_home_offset_m``
+from the start (unless ``allow_home_offset``) or a failed check refuses the upload.
+Without any terrain the bridge refuses (``'no terrain to verify against'``) unless
+``allow_unverified`` (then nothing around the mission is verified either).
 When the planner's status topic has a publisher (or a status was received), a Path is
 only used once a ``succeeded`` planner status describes it (same start, goal and
 number of poses); a terminal planner status that does not describe it, or none
@@ -47,11 +57,15 @@ from typing import Optional
 
 from agwo_planner.env.model import Grid
 from agwo_planner.mavlink import uploader
-from agwo_planner.mavlink.geodesy import GeoPoint
+from agwo_planner.mavlink.flight import (build_verified, DEFAULT_COST_TOLERANCE,
+                                         DEFAULT_ENVELOPE_H_M, DEFAULT_ENVELOPE_V_M,
+                                         DEFAULT_MAX_HOME_OFFSET_M, FlightModel,
+                                         MissionRefused, plan_return_path)
+from agwo_planner.mavlink.geodesy import geodetic_to_map_xy, GeoPoint
 from agwo_planner.mavlink.items import (AltFrame, Autopilot, build_mission, DEFAULT_MAX_ITEMS,
                                         EndAction)
-from agwo_planner.mavlink.thinning import DEFAULT_TOLERANCE_M, UnsafePathError
-from agwo_planner.planning.verify import verify_polyline
+from agwo_planner.mavlink.thinning import (DEFAULT_MAX_DEVIATION_H_M,
+                                           DEFAULT_MAX_DEVIATION_V_M, UnsafePathError)
 from agwo_planner.ros.conversions import (add_walls, diagnostic_status, fuse, GridGeometry,
                                           image_to_array, occupancy_grid_values,
                                           path_msg_to_array, TerrainSource, values_to_terrain)
@@ -133,29 +147,49 @@ _OWN_SPECS = (
     _Spec('origin.lat', 0.0, 'Latitude of the map origin (0, 0, 0) in degrees (WGS 84).',
           -90.0, 90.0),
     _Spec('origin.lon', 0.0, 'Longitude of the map origin in degrees.', -180.0, 180.0),
-    _Spec('origin.alt', 0.0, 'Altitude of map z = 0 in metres (the datum of the map z).',
+    _Spec('origin.alt', 0.0, 'Altitude (AMSL) of map z = 0 in metres: absolute item '
+          'altitudes are origin.alt + z.', -1.0e4, 1.0e5),
+    _Spec('home_alt_source', 'auto', 'Ground altitude (AMSL) at home before the vehicle '
+          'reports its own: auto (origin.alt + the terrain under the first pose), origin '
+          "(the origin's altitude) or parameter (home_alt_m). At upload the vehicle's home "
+          'is used.', constraints='one of ' + ', '.join(_HOME_ALT_SOURCES)),
+    _Spec('home_alt_m', 0.0, 'Ground altitude AMSL at home (home_alt_source parameter).',
           -1.0e4, 1.0e5),
-    _Spec('home_alt_source', 'auto', 'Ground altitude at home (the first pose): auto (the '
-          "terrain under it, else origin.alt), origin (the origin's altitude) or parameter "
-          '(home_alt_m).', constraints='one of ' + ', '.join(_HOME_ALT_SOURCES)),
-    _Spec('home_alt_m', 0.0, 'Ground altitude at home in the map datum (home_alt_source '
-          'parameter).', -1.0e4, 1.0e5),
+    _Spec('max_home_offset_m', DEFAULT_MAX_HOME_OFFSET_M, 'Largest horizontal distance of the '
+          "vehicle's home from the Path's start; farther refuses the upload unless "
+          'allow_home_offset.', 0.0, 1.0e6),
+    _Spec('allow_home_offset', False, 'Accept a home farther than max_home_offset_m: the '
+          'takeoff there and the leg to the first waypoint are verified like the rest.'),
     # ---- mission
     _Spec('autopilot', Autopilot.ARDUPILOT.value, 'Autopilot flavour: ardupilot (home at seq '
           '0, takeoff at seq 1) or px4 (no home slot).', constraints=_choices(Autopilot)),
     _Spec('alt_frame', AltFrame.RELATIVE.value, 'Altitude reference of the items: relative '
           '(to home), absolute (AMSL) or terrain (above the DEM; ArduPilot only).',
           constraints=_choices(AltFrame)),
-    _Spec('end_action', EndAction.RTL.value, 'After the last waypoint: rtl, land or none.',
+    _Spec('end_action', EndAction.RETURN.value, 'After the last waypoint: return (a return '
+          'path goal -> start planned and verified, then land; default), rtl (accepted only '
+          'when the climb to the RTL altitude, the straight leg home and the descent pass '
+          'verification), land (at the goal) or none (hold at the last waypoint).',
           constraints=_choices(EndAction)),
+    _Spec('rtl_alt_m', 15.0, 'RTL altitude above home used to verify end_action rtl before '
+          "the vehicle reports its own (ArduPilot's default RTL_ALT); at upload the vehicle's "
+          'RTL_ALT / RTL_RETURN_ALT is used.', 0.0, 1.0e4),
     _Spec('speed_m_s', 0.0, 'Ground speed set by DO_CHANGE_SPEED after takeoff; 0 = none.',
           0.0, 100.0),
     _Spec('takeoff_alt_m', 0.0, 'Takeoff altitude above home in metres; 0 = the height of the '
           'first pose above home.', 0.0, 1.0e4),
     _Spec('max_items', DEFAULT_MAX_ITEMS, 'Largest number of mission items (framing items '
           'included).', 4, 65535),
-    _Spec('tolerance_m', DEFAULT_TOLERANCE_M, 'Douglas-Peucker tolerance of the path thinning '
-          'in metres.', 0.0, 1.0e4),
+    _Spec('max_deviation_h_m', DEFAULT_MAX_DEVIATION_H_M, 'Largest horizontal distance (m) of '
+          'the Path to the mission legs.', 0.0, 1.0e4),
+    _Spec('max_deviation_v_m', DEFAULT_MAX_DEVIATION_V_M, 'Largest vertical distance (m) of '
+          'the Path to the mission legs.', 0.0, 1.0e4),
+    _Spec('envelope_h_m', DEFAULT_ENVELOPE_H_M, 'Horizontal half-width (m) of the track '
+          'envelope verified around every leg (ArduPilot SITL: 3.1 m).', 0.0, 1.0e3),
+    _Spec('envelope_v_m', DEFAULT_ENVELOPE_V_M, 'Vertical half-width (m) of the track '
+          'envelope (ArduPilot SITL: 0.2 m).', 0.0, 1.0e3),
+    _Spec('cost_tolerance', DEFAULT_COST_TOLERANCE, "Largest relative excess of the mission's "
+          "eq. 4 cost over the Path's.", 0.0, 10.0),
     # ---- link
     _Spec('connection_url', 'udpout:127.0.0.1:14550', 'pymavlink connection: '
           'udpout:HOST:PORT, udpin:HOST:PORT, tcp:HOST:PORT, /dev/ttyACM0,115200 ...',
@@ -187,14 +221,17 @@ SHARED_PARAMETERS = (
     'allow_unknown', 'elevation.resolution', 'elevation.origin_x', 'elevation.origin_y',
     'elevation.flip_rows', 'dem_path', 'dem_resolution_m', 'scenario_path', 'h_min_m',
     'threats.x', 'threats.y', 'threats.height', 'threats.sigma', 'no_fly.x', 'no_fly.y',
-    'no_fly.radius', 'no_fly.z_min', 'no_fly.z_max', 'd_t_min', 'max_climb_deg',
-    'max_turn_deg', 'max_agl_m', 'ceiling_m')
+    'no_fly.radius', 'no_fly.z_min', 'no_fly.z_max', 'd_t_min', 'd_t_max', 'max_climb_deg',
+    'max_turn_deg', 'max_agl_m', 'ceiling_m', 'fuel_weight', 'threat_weight', 'fuel_per_km',
+    'algorithm', 'pop_size', 'max_iter', 'seed')
 
 #: Every parameter of the bridge by name: its own and the shared planner ones.
 SPECS = {**{s.name: s for s in _OWN_SPECS}, **{n: PLANNER_SPECS[n] for n in SHARED_PARAMETERS}}
 
 #: Shared parameters a scenario file sets when they are still at their defaults.
-_SCENARIO_OPTIONS = ('d_t_min', 'max_climb_deg', 'max_turn_deg', 'max_agl_m', 'ceiling_m')
+_SCENARIO_OPTIONS = ('d_t_min', 'd_t_max', 'max_climb_deg', 'max_turn_deg', 'max_agl_m',
+                     'ceiling_m', 'fuel_weight', 'threat_weight', 'fuel_per_km', 'algorithm',
+                     'pop_size', 'max_iter', 'seed')
 
 
 @dataclass(frozen=True)
@@ -233,8 +270,16 @@ class BridgeSettings:
         None when 0.
     max_items : int
         Item limit.
-    tolerance_m : float
-        Thinning tolerance.
+    max_deviation_h_m, max_deviation_v_m : float
+        Thinning bounds.
+    envelope_h_m, envelope_v_m, cost_tolerance : float
+        Track envelope and cost tolerance of the verification.
+    rtl_alt_m : float
+        RTL altitude assumed before the vehicle reports its own.
+    max_home_offset_m : float
+        Largest home offset from the start.
+    allow_home_offset : bool
+        Accept a farther home (verified).
     url : str
         Connection string.
     target_system, target_component : int or None
@@ -261,7 +306,14 @@ class BridgeSettings:
     speed_m_s: Optional[float]
     takeoff_alt_m: Optional[float]
     max_items: int
-    tolerance_m: float
+    max_deviation_h_m: float
+    max_deviation_v_m: float
+    envelope_h_m: float
+    envelope_v_m: float
+    cost_tolerance: float
+    rtl_alt_m: float
+    max_home_offset_m: float
+    allow_home_offset: bool
     url: str
     target_system: Optional[int]
     target_component: Optional[int]
@@ -276,7 +328,8 @@ class BridgeSettings:
         return (self.terrain, self.origin_source, self.origin, self.origin_explicit,
                 self.home_alt_source, self.home_alt_m, self.autopilot, self.alt_frame,
                 self.end_action, self.speed_m_s, self.takeoff_alt_m, self.max_items,
-                self.tolerance_m, self.allow_unverified)
+                self.max_deviation_h_m, self.max_deviation_v_m, self.envelope_h_m,
+                self.envelope_v_m, self.cost_tolerance, self.rtl_alt_m, self.allow_unverified)
 
     @property
     def link_key(self):
@@ -337,7 +390,6 @@ def settings_from_values(values):
     merged.update(values)
     shared = {name: merged[name] for name in SHARED_PARAMETERS}
     # Planner-only checks on parameters the bridge does not have must not fire here.
-    shared['d_t_max'] = max(PLANNER_SPECS['d_t_max'].default, 2.0 * float(merged['d_t_min']))
     shared['default_altitude_agl_m'] = max(PLANNER_SPECS['default_altitude_agl_m'].default,
                                            float(merged['d_t_min']))
     terrain = settings_from_parameters(shared)
@@ -362,8 +414,9 @@ def settings_from_values(values):
         origin = GeoPoint(*origin_values)
     except ValueError as exc:
         raise ValueError(f'origin.{exc}') from None
-    for name in ('home_alt_m', 'speed_m_s', 'takeoff_alt_m', 'tolerance_m',
-                 'planner_status_timeout_s'):
+    for name in ('home_alt_m', 'speed_m_s', 'takeoff_alt_m', 'max_deviation_h_m',
+                 'max_deviation_v_m', 'envelope_h_m', 'envelope_v_m', 'cost_tolerance',
+                 'rtl_alt_m', 'max_home_offset_m', 'planner_status_timeout_s'):
         if not math.isfinite(float(merged[name])):
             raise ValueError(f'{name} must be finite, got {merged[name]}')
     speed = float(merged['speed_m_s'])
@@ -385,7 +438,13 @@ def settings_from_values(values):
         home_alt_source=merged['home_alt_source'], home_alt_m=float(merged['home_alt_m']),
         autopilot=autopilot, alt_frame=alt_frame, end_action=end_action,
         speed_m_s=speed if speed > 0.0 else None, takeoff_alt_m=takeoff if takeoff > 0 else None,
-        max_items=int(merged['max_items']), tolerance_m=float(merged['tolerance_m']), url=url,
+        max_items=int(merged['max_items']),
+        max_deviation_h_m=float(merged['max_deviation_h_m']),
+        max_deviation_v_m=float(merged['max_deviation_v_m']),
+        envelope_h_m=float(merged['envelope_h_m']), envelope_v_m=float(merged['envelope_v_m']),
+        cost_tolerance=float(merged['cost_tolerance']), rtl_alt_m=float(merged['rtl_alt_m']),
+        max_home_offset_m=float(merged['max_home_offset_m']),
+        allow_home_offset=bool(merged['allow_home_offset']), url=url,
         target_system=int(merged['target_system']) or None,
         target_component=int(merged['target_component']) or None,
         clear_first=bool(merged['clear_first']),
@@ -861,16 +920,35 @@ class MissionBridgeNode(Node):
                 return CANCELLED, {'reason': 'cancelled before the upload'}
             self._progress(job, UPLOADING, f'connecting to {settings.url}', mission=mission,
                            phase='connect', force=True)
+            link = dict(settings.link)
             try:
                 conn, target = self._link(settings)
+                if target is None:
+                    target = uploader.wait_heartbeat(
+                        conn, target_system=settings.target_system,
+                        target_component=settings.target_component or 1,
+                        timeout_s=link['heartbeat_timeout_s'], cancel_event=job.event)
+                    self._target = target
+                if verified:
+                    state = uploader.read_vehicle_state(
+                        conn, target=target, autopilot=settings.autopilot.value,
+                        timeout_s=link['timeout_s'], retries=link['retries'],
+                        cancel_event=job.event)
+                    checked = self._for_vehicle(job, state)
+                    mission = checked.mission
+                    with self._lock:
+                        if not self._current(job):
+                            return CANCELLED, {'reason': 'cancelled'}
+                        plan['report'] = checked.report()
+                    fields['mission'] = mission
                 result = uploader.upload_mission(
                     conn, mission, target=target, clear=settings.clear_first,
                     verify=settings.verify_download, start=settings.set_current_and_start,
                     target_system=settings.target_system,
                     target_component=settings.target_component,
                     progress=lambda p: self._on_progress(job, mission, p),
-                    cancel_event=job.event, **dict(settings.link))
-            except uploader.MissionCancelledError:
+                    cancel_event=job.event, **link)
+            except (uploader.MissionCancelledError, _Refused):
                 raise                       # the link stays usable
             except Exception:               # noqa: B902 - reconnect next time, then re-raise
                 self._close_link()
@@ -897,14 +975,6 @@ class MissionBridgeNode(Node):
         path = plan['path']
         if terrain is None and not settings.allow_unverified:
             raise _Refused(NO_TERRAIN, verified=False)
-        if terrain is None:
-            self.get_logger().warning(f'plan {plan["id"]}: no terrain to verify against; '
-                                      'building the mission UNVERIFIED (allow_unverified)')
-
-            def is_safe(points):
-                return True, 'unverified'
-        else:
-            is_safe = _verifier(terrain, settings.terrain, float(path[:, 2].max()))
         origin, origin_source = _origin(settings, terrain)
         # a raster's map frame is a shifted projected CRS: convert exactly when the origin is
         # the raster's own; an origin from parameters means an ENU tangent plane
@@ -915,24 +985,94 @@ class MissionBridgeNode(Node):
         dem = None if terrain is None else terrain.dem
         terrain_alt = None if dem is None else (lambda xy: dem.height(xy[:, 0], xy[:, 1]))
         t0 = time.perf_counter()
-        try:
-            mission = build_mission(
-                path, origin, is_safe=is_safe, autopilot=settings.autopilot,
-                alt_frame=settings.alt_frame, home_alt_m=home_alt,
-                end_action=settings.end_action, speed_m_s=settings.speed_m_s,
-                terrain_alt_m=terrain_alt, takeoff_alt_m=settings.takeoff_alt_m,
-                max_items=settings.max_items, tolerance_m=settings.tolerance_m,
-                to_geodetic=to_geodetic)
-        except UnsafePathError as exc:
-            raise _Refused(f'not verified: {exc}', verified=False) from None
-        except ValueError as exc:
-            raise _Refused(f'cannot build the mission: {exc}') from None
+        report = None
+        if terrain is None:
+            self.get_logger().warning(f'plan {plan["id"]}: no terrain to verify against; '
+                                      'building the mission UNVERIFIED (allow_unverified)')
+            try:
+                mission = build_mission(
+                    path, origin, is_safe=lambda points: (True, 'unverified'),
+                    autopilot=settings.autopilot, alt_frame=settings.alt_frame,
+                    home_alt_m=home_alt, end_action=(EndAction.LAND if settings.end_action is
+                                                     EndAction.RETURN else settings.end_action),
+                    speed_m_s=settings.speed_m_s, takeoff_alt_m=settings.takeoff_alt_m,
+                    max_items=settings.max_items, to_geodetic=to_geodetic,
+                    max_deviation_h_m=settings.max_deviation_h_m,
+                    max_deviation_v_m=settings.max_deviation_v_m)
+            except UnsafePathError as exc:
+                raise _Refused(f'not verified: {exc}', verified=False) from None
+            except ValueError as exc:
+                raise _Refused(f'cannot build the mission: {exc}') from None
+        else:
+            context = {'model': _flight_model(terrain, settings, float(path[:, 2].max())),
+                       'origin': origin, 'to_geodetic': to_geodetic,
+                       'terrain_alt': terrain_alt}
+            with self._lock:
+                plan['context'] = context
+            checked = self._verify(job, context, home_xy=path[0, :2], home_alt=home_alt,
+                                   home_latlon=None, home_source=home_source,
+                                   rtl_alt=settings.rtl_alt_m)
+            mission, report = checked.mission, checked.report()
         info = {'build_s': time.perf_counter() - t0, 'origin': origin_source,
                 'home_alt': home_source,
                 'terrain': 'none' if terrain is None else terrain.description}
         with self._lock:
             plan['mission_key'] = (settings.build_key, terrain)
+            plan['report'] = report
         return mission, terrain is not None, info
+
+    def _verify(self, job, context, *, home_xy, home_alt, home_latlon, home_source, rtl_alt):
+        """Return the VerifiedMission of the job's plan for a home, or raise _Refused."""
+        settings, plan = job.settings, job.plan
+        path = plan['path']
+        back = None
+        if settings.end_action is EndAction.RETURN:
+            back = plan.get('return_path')
+            if back is None:
+                try:
+                    back = plan_return_path(context['model'].env, path[-1], path[0],
+                                            settings.terrain.planner)
+                except MissionRefused as exc:
+                    raise _Refused(f'not verified: {exc.reason}', verified=False) from None
+                with self._lock:
+                    plan['return_path'] = back
+        try:
+            return build_verified(
+                path, context['model'], context['origin'], autopilot=settings.autopilot,
+                alt_frame=settings.alt_frame, end_action=settings.end_action,
+                home_xy=home_xy, home_alt_m=home_alt, home_latlon=home_latlon,
+                home_source=home_source, max_home_offset_m=settings.max_home_offset_m,
+                allow_home_offset=settings.allow_home_offset, speed_m_s=settings.speed_m_s,
+                takeoff_alt_m=settings.takeoff_alt_m, max_items=settings.max_items,
+                max_deviation_h_m=settings.max_deviation_h_m,
+                max_deviation_v_m=settings.max_deviation_v_m,
+                to_geodetic=context['to_geodetic'], terrain_alt=context['terrain_alt'],
+                rtl_alt_m=rtl_alt, return_path=back)
+        except MissionRefused as exc:
+            with self._lock:
+                plan['report'] = exc.report or None
+            raise _Refused(f'not verified: {exc.reason}', verified=False) from None
+        except ValueError as exc:
+            raise _Refused(f'cannot build the mission: {exc}') from None
+
+    def _for_vehicle(self, job, state):
+        """Rebuild and re-verify the mission with the vehicle's home and RTL altitude."""
+        settings, plan = job.settings, job.plan
+        if state.home is None:
+            raise _Refused('the vehicle reports no home position yet (no position fix?): the '
+                           'takeoff and the leg to the first waypoint cannot be verified; '
+                           'nothing uploaded', verified=False)
+        rtl = state.rtl_alt_m
+        if settings.end_action is EndAction.RTL and rtl is None:
+            raise _Refused('end action rtl: the vehicle did not report its RTL altitude, so '
+                           'the return leg cannot be verified; use end_action return or land',
+                           verified=False)
+        context = plan['context']
+        home_xy = geodetic_to_map_xy(state.home.lat, state.home.lon, context['origin'],
+                                     context['to_geodetic'])
+        return self._verify(job, context, home_xy=home_xy, home_alt=state.home.alt,
+                            home_latlon=(state.home.lat, state.home.lon),
+                            home_source="the vehicle's HOME_POSITION", rtl_alt=rtl)
 
     # ------------------------------------------------------------------ link
 
@@ -1032,6 +1172,7 @@ class MissionBridgeNode(Node):
                         phase='', done=None, total=None, retries=None, duration_s=None,
                         latency_s=None):
         settings = settings or self._settings
+        report = None if plan is None else plan.get('report')
         if mission is None and plan is not None:
             mission = plan.get('mission')
         if verified is None and plan is not None:
@@ -1049,7 +1190,9 @@ class MissionBridgeNode(Node):
             'url': None if settings is None else settings.url,
             'home': None if mission is None else [mission.home.lat, mission.home.lon,
                                                   mission.home.alt],
-            'note': note, 'stamp': self.get_clock().now().nanoseconds * 1e-9}
+            'note': note, 'stamp': self.get_clock().now().nanoseconds * 1e-9,
+            'end_action': None if settings is None else settings.end_action.value,
+            'verification': _status_report(report)}
         if result is not None:
             t = result.target
             status['vehicle'] = {'system': t.system, 'component': t.component,
@@ -1172,6 +1315,31 @@ def _number(value):
     return value if math.isfinite(value) else None
 
 
+def _status_report(report):
+    """Return the deviation, crash probability, cost and flight parts of a report."""
+    if not report:
+        return None
+    out = {'ok': report.get('ok'), 'reason': report.get('reason', '')}
+    for name in ('fidelity', 'return_fidelity'):
+        fid = report.get(name)
+        if fid:
+            out[name] = {'max_deviation_h_m': fid['max_deviation_h_m'],
+                         'max_deviation_v_m': fid['max_deviation_v_m'],
+                         'max_crash_probability': fid['max_crash_probability'],
+                         'cost_path': fid['cost']['path']['total'],
+                         'cost_mission': fid['cost']['mission']['total'],
+                         'cost_difference': fid['cost']['difference'],
+                         'cost_relative': fid['cost']['relative']}
+    home = report.get('home') or {}
+    out['home_offset_m'] = home.get('offset_from_start_m')
+    out['home_source'] = home.get('source')
+    out['rtl_alt_m'] = report.get('rtl_alt_m')
+    flight = report.get('flight') or {}
+    out['flight'] = [{'name': leg['name'], 'ok': leg['ok'], 'reason': leg['reason']}
+                     for leg in flight.get('legs', [])]
+    return out
+
+
 def _describes(status, path):
     """Return True when a planner status is the succeeded status of ``path``."""
     if status.get('state') != 'succeeded' or status.get('poses') != len(path):
@@ -1259,39 +1427,38 @@ def _assemble_terrain(snapshot, t):
     return _Terrain(env, source.dem, blocked, source.origin, source.description)
 
 
-def _verifier(terrain, t, top_z):
+def _flight_model(terrain, settings, top_z):
     """
-    Return ``is_safe(points) -> (ok, reason)``: ``verify_polyline`` on the terrain.
+    Return the FlightModel of the terrain with the bridge's verification settings.
 
     Parameters
     ----------
     terrain : _Terrain
         The environment.
-    t : agwo_planner.ros.params.NodeSettings
-        The shared settings (``d_t_min`` and limits in ``t.planner``).
+    settings : BridgeSettings
+        The settings (``d_t_min``, ``d_t_max``, limits and weights in
+        ``settings.terrain.planner``; envelope and cost tolerance).
     top_z : float
         Highest altitude of the dense path; blocked cells become walls high enough
         that no leg at or below it can pass them.
 
     Returns
     -------
-    callable
-        The verifier.
+    FlightModel
+        The checks.
 
     """
-    config = t.planner
+    config = settings.terrain.planner
     env = terrain.env
     if terrain.blocked is not None:
         wall = max(float(env.terrain.heights.max()), top_z) + config.d_t_min + 1.0
         if config.ceiling_m is not None:
             wall = max(wall, float(config.ceiling_m))
         env = add_walls(env, terrain.blocked, wall)
-
-    def is_safe(points):
-        report = verify_polyline(env, points, d_t_min=config.d_t_min, limits=config.limits)
-        return bool(report.ok), str(report.reason)
-
-    return is_safe
+    return FlightModel(env, d_t_min=config.d_t_min, d_t_max=config.d_t_max,
+                       limits=config.limits, weights=config.weights,
+                       envelope_h_m=settings.envelope_h_m, envelope_v_m=settings.envelope_v_m,
+                       cost_tolerance=settings.cost_tolerance)
 
 
 def _origin(settings, terrain):
@@ -1309,13 +1476,13 @@ def _origin(settings, terrain):
 
 
 def _home_alt(settings, terrain, origin, start):
-    """Return (home ground altitude, where it came from)."""
+    """Return (home ground altitude AMSL, where it came from) before the vehicle reports."""
     if settings.home_alt_source == 'parameter':
         return settings.home_alt_m, 'parameter home_alt_m'
     if settings.home_alt_source == 'auto' and terrain is not None:
         ground = float(terrain.dem.height(start[0], start[1]))
         if math.isfinite(ground):
-            return ground, 'terrain under the first pose'
+            return origin.alt + ground, 'origin.alt + the terrain under the first pose'
     return origin.alt, "the origin's altitude"
 
 
