@@ -35,7 +35,7 @@ mission_bridge:
     rtl_alt_m: 15.0                 # RTL altitude before the vehicle reports RTL_ALT
     speed_m_s: 0.0                  # DO_CHANGE_SPEED; 0 = none
     takeoff_alt_m: 0.0              # 0 = the first waypoint's height above home
-    max_items: 100
+    max_items: 200                  # mission items in all (a return segment doubles them)
     max_deviation_h_m: 10.0         # thinning: Path within 10 m horizontally of the legs
     max_deviation_v_m: 5.0          # ... and 5 m vertically
     envelope_h_m: 5.0               # track envelope verified around every leg (SITL: 3.1 m)

@@ -269,3 +269,28 @@ def test_compare_missions_frames_home_and_mismatches():
     assert not bad.ok
     assert f'count: sent {len(sent)} items, vehicle has {len(sent) - 1}' in bad.mismatches
     assert any(s.startswith('seq 3: lon_e7') for s in bad.mismatches)
+
+
+@pytest.mark.parametrize('frame', ['relative', 'absolute', 'terrain'])
+def test_item_altitudes_round_trip_to_the_verified_map_z(frame):
+    """Build -> items -> map z equals the verified polyline's z within a centimetre."""
+    path = detour_path(start_alt=650.0)
+    home_alt = ORIGIN[2] + 3.5                     # home's ground AMSL, not the origin's
+
+    def ground(xy):                                # DEM under the items, map z
+        return 20.0 + 0.013 * np.asarray(xy)[:, 0]
+
+    m = build_mission(path, ORIGIN, is_safe=clearance_verifier(), autopilot='ardupilot',
+                      alt_frame=frame, end_action='land', home_alt_m=home_alt,
+                      terrain_alt_m=ground)
+    wps = [m.items[s] for s in m.waypoint_seqs]
+    # what ArduPilot stores: float32 on the wire, then centimetres truncated toward zero
+    stored = [math.trunc(float(np.float32(it.alt_m)) * 100.0) / 100.0 for it in wps]
+    z = mi.item_map_z(stored, AltFrame(frame), origin_alt=ORIGIN[2], home_alt=home_alt,
+                      ground_z=ground(m.waypoints[:, :2]))
+    assert np.abs(z - m.waypoints[:, 2]).max() <= 0.01
+    expected = {'absolute': ORIGIN[2] + m.waypoints[:, 2],
+                'relative': ORIGIN[2] + m.waypoints[:, 2] - home_alt,
+                'terrain': m.waypoints[:, 2] - ground(m.waypoints[:, :2])}[frame]
+    assert [it.alt_m for it in wps] == [float(np.float32(v)) for v in expected]
+    assert m.home.alt == home_alt and m.home_map[2] == pytest.approx(3.5)

@@ -101,8 +101,9 @@ LOCATION_COMMANDS = frozenset({
 
 #: Smallest takeoff altitude above home accepted by :func:`build_mission` (m).
 MIN_TAKEOFF_ALT_M = 1.0
-#: Default largest number of mission items (framing items included).
-DEFAULT_MAX_ITEMS = 100
+#: Default largest number of mission items (framing items included; a return segment
+#: doubles the waypoints, and ArduPilot Copter and PX4 store several hundred).
+DEFAULT_MAX_ITEMS = 200
 
 
 def mission_result_name(code):
