@@ -95,7 +95,7 @@ mission_bridge:
     algorithm: agwo3                # planner settings of the return path (end_action return)
     pop_size: 30
     max_iter: 500
-    seed: 1
+    seed: -1                        # -1 = drawn per return plan (a scenario sets its own)
     max_climb_deg: 0.0              # 0 = no limit
     max_turn_deg: 0.0
     max_agl_m: 0.0

@@ -147,8 +147,8 @@ def test_paper_absolute_frame_is_origin_altitude_plus_map_z(plans, tmp_path):
     assert len(wps) == doc['fidelity']['waypoints']
     assert wps[0].alt_m == pytest.approx(584.0 + path[0, 2], abs=1e-3)      # 3584 m AMSL
     assert wps[-1].alt_m == pytest.approx(584.0 + path[-1, 2], abs=1e-3)
-    assert items[1].command == 22 and items[1].alt_m == pytest.approx(584.0 + path[0, 2],
-                                                                       abs=1e-3)
+    takeoff = items[1]
+    assert takeoff.command == 22 and takeoff.alt_m == pytest.approx(584.0 + path[0, 2], abs=1e-3)
     assert [leg['name'] for leg in doc['flight']['legs']][-1] == 'landing'
 
 

@@ -21,7 +21,8 @@ import threading
 import time
 
 from agwo_planner.env.scenario import load_scenario
-from agwo_planner.mavlink import build_mission
+from agwo_planner.mavlink.flight import build_verified, FlightModel
+from agwo_planner.mavlink.geodesy import geodetic_to_map_xy, GeoPoint
 from agwo_planner.mavlink.items import (MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT,
                                         MAV_MISSION_DENIED, MAV_MISSION_OPERATION_CANCELLED)
 from agwo_planner.planning.cost import Limits
@@ -32,7 +33,7 @@ from agwo_planner.ros.mission_bridge_node import (LATCHED, MissionBridgeNode, NO
                                                   NODE_NAME, SPECS)
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import domain_coordinator
-from mavlink_testkit import FakeAutopilot, MavsdkAutopilot
+from mavlink_testkit import FakeAutopilot, home_near
 from nav_msgs.msg import OccupancyGrid, Path
 import numpy as np
 import pytest
@@ -93,30 +94,34 @@ class World:
         self.path, self.other_path = first.path, second.path
         # the straight line at 200 m runs through the 260 m peak
         self.unsafe_path = np.linspace(self.scenario.start, self.scenario.goal, 60)
+        # the vehicle stands at the start, on the ground (its HOME_POSITION, AMSL)
+        x, y = self.path[0, :2]
+        self.home = home_near(ORIGIN, east_m=x, north_m=y,
+                              up_m=float(self.env.dem.height(x, y)))
+        self.model = FlightModel(self.env, d_t_min=self.scenario.d_t_min,
+                                 d_t_max=self.scenario.d_t_max,
+                                 limits=Limits(**self.scenario.limits))
 
     def is_safe(self, points):
         report = verify_polyline(self.env, points, d_t_min=self.scenario.d_t_min,
                                  limits=Limits(**self.scenario.limits))
         return report.ok, report.reason
 
-    def mission(self, path=None, **kwargs):
-        """Return the mission the bridge must build (home on the DEM under the start)."""
+    def mission(self, path=None, home=None, **kwargs):
+        """Return the mission the bridge must upload to a vehicle with ``home``."""
         path = self.path if path is None else path
-        home = float(self.env.dem.height(path[0, 0], path[0, 1]))
-        return build_mission(path, ORIGIN, is_safe=self.is_safe, home_alt_m=home,
-                             **{'autopilot': 'ardupilot', 'end_action': 'rtl', **kwargs})
+        lat_e7, lon_e7, alt = self.home if home is None else home
+        lat, lon = lat_e7 * 1e-7, lon_e7 * 1e-7
+        return build_verified(
+            path, self.model, GeoPoint(*ORIGIN),
+            home_xy=geodetic_to_map_xy(lat, lon, ORIGIN), home_alt_m=alt,
+            home_latlon=(lat, lon), **{'autopilot': 'ardupilot', 'end_action': 'land',
+                                       **kwargs}).mission
 
 
 @pytest.fixture(scope='module')
 def world(tmp_path_factory):
     return World(tmp_path_factory.mktemp('bridge'))
-
-
-@pytest.fixture(scope='module')
-def mavsdk():
-    ap = MavsdkAutopilot()
-    yield ap
-    ap.close()
 
 
 class Harness:
@@ -274,13 +279,14 @@ def ros():
 
 
 @pytest.fixture
-def peers():
+def peers(world):
     started = []
 
     def start(**kwargs):
         # re-request slower than the client answers even on a loaded machine, so that no
         # duplicate item races the final ACK (duplicates are tested in test_mavlink_*)
         kwargs.setdefault('rerequest_s', 0.6)
+        kwargs.setdefault('home', world.home)           # the vehicle stands at the start
         peer = FakeAutopilot(**kwargs)
         peer.start()
         started.append(peer)
@@ -293,7 +299,7 @@ def peers():
 
 def _bridge_params(world, port, **extra):
     return {'scenario_path': world.scenario_path, 'connection_url': f'udpout:127.0.0.1:{port}',
-            'auto_upload': True, **extra}
+            'auto_upload': True, 'end_action': 'land', **extra}
 
 
 def _counts(peer):
@@ -307,28 +313,37 @@ def _summary(items):
 # ------------------------------------------------------------------------------ tests
 
 
-def test_verified_path_is_auto_uploaded_as_exactly_the_built_items(ros, world, mavsdk):
-    bridge = ros.start_bridge(_bridge_params(world, mavsdk.port, speed_m_s=6.0,
-                                             heartbeat_timeout_s=5.0))
+def test_verified_path_is_auto_uploaded_as_exactly_the_built_items(ros, world, peers):
+    peer = peers()
+    bridge = ros.start_bridge(_bridge_params(world, peer.port, speed_m_s=6.0, **FAST_LINK))
     expected = world.mission(speed_m_s=6.0)
     latencies = []
     for k in range(2):                   # the second upload reuses the kept link
-        before = len(mavsdk.incoming)
+        before = peer.uploads
         t0 = ros.publish(world.path)
         done = ros.wait_state('uploaded', t0)
         latencies.append((ros.arrival('uploaded', k + 1, t0) - t0, done['latency_s']))
-        assert len(mavsdk.incoming) == before + 1
-        name, received = mavsdk.incoming[-1]
-        assert name == 'SUCCESS'
+        assert peer.uploads == before + 1
+        received = list(peer.mission)
         # commands, frames, integer lat/lon, float32 altitudes, params and flags all equal
         assert received == list(expected.items)
         assert _summary(received) == _summary(expected.items)
         assert done['plan_id'] == k + 1 and done['items'] == len(expected.items)
         assert done['result_name'] == 'MAV_MISSION_ACCEPTED' and done['verified'] is True
         assert done['downloaded'] == len(expected.items) and done['autopilot'] == 'ardupilot'
-        assert done['url'] == f'udpout:127.0.0.1:{mavsdk.port}'
+        assert done['url'] == f'udpout:127.0.0.1:{peer.port}'
         assert done['note'] == 'planner status not available'
-        assert done['vehicle'] == {'system': 1, 'component': 1, 'autopilot': 'generic'}
+        assert done['vehicle']['system'] == 1 and done['vehicle']['component'] == 1
+        # the status reports what was verified for the vehicle's home
+        check = done['verification']
+        assert check['ok'] and check['home_source'] == "the vehicle's HOME_POSITION"
+        assert check['home_offset_m'] < 0.05
+        assert check['fidelity']['max_deviation_h_m'] <= 10.0
+        assert check['fidelity']['max_deviation_v_m'] <= 5.0
+        p = check['fidelity']['max_crash_probability']
+        assert p['mission'] <= p['path'] + 1e-9
+        assert [leg['name'] for leg in check['flight']] == ['takeoff', 'first leg', 'mission',
+                                                            'landing']
         states = [s['state'] for s in ros.log(t0)]
         assert states[0] == 'building' and states[-1] == 'uploaded'
         assert 'uploading' in states and 'failed' not in states
@@ -348,21 +363,23 @@ def test_verified_path_is_auto_uploaded_as_exactly_the_built_items(ros, world, m
           f'{done["upload_s"] * 1e3:.1f} + {done["download_s"] * 1e3:.1f} ms')
 
 
-def test_upload_service_when_auto_upload_is_false(ros, world, mavsdk):
-    params = _bridge_params(world, mavsdk.port, auto_upload=False, autopilot='px4',
-                            end_action='land', heartbeat_timeout_s=5.0)
+def test_upload_service_when_auto_upload_is_false(ros, world, peers):
+    peer = peers(ardupilot=False)
+    params = _bridge_params(world, peer.port, auto_upload=False, autopilot='px4',
+                            end_action='land', **FAST_LINK)
     ros.start_bridge(params)
     expected = world.mission(world.other_path, autopilot='px4', end_action='land')
     result, _ = ros.call(f'/{NODE_NAME}/upload')
     assert not result.success and result.message == 'nothing to upload: no plan received'
     result, _ = ros.call(f'/{NODE_NAME}/cancel')
     assert not result.success and result.message == 'nothing to cancel'
-    before = len(mavsdk.incoming)
     t0 = ros.publish(world.other_path)
     ready = ros.wait_state('idle', t0)
+    # built and verified with the start as home, before any vehicle is heard
     assert ready['items'] == len(expected.items) and 'call ~/upload' in ready['reason']
+    assert ready['verification']['home_source'].startswith('origin.alt + the terrain')
     time.sleep(0.3)
-    assert len(mavsdk.incoming) == before, 'auto_upload false must not upload'
+    assert peer.uploads == 0, 'auto_upload false must not upload'
     t0 = time.monotonic()
     result, elapsed = ros.call(f'/{NODE_NAME}/upload')
     assert result.success and result.message == (
@@ -372,7 +389,7 @@ def test_upload_service_when_auto_upload_is_false(ros, world, mavsdk):
     uploaded_at = next(t for t, s in ros.bridges[0].status_log
                        if t >= t0 and s['state'] == 'uploaded')
     assert answered <= uploaded_at + 0.05             # the service answers before the end
-    assert mavsdk.incoming[-1] == ('SUCCESS', list(expected.items))
+    assert peer.mission == list(expected.items) and peer.uploads == 1
     assert done['autopilot'] == 'px4' and done['latency_s'] is None
     started = next(t for t, s in ros.bridges[0].status_log if t >= t0 and s['state'] ==
                    'uploading')
@@ -450,9 +467,8 @@ def test_map_topic_terrain_verifies_and_its_blocked_cells_refuse(ros, world, pee
     t0 = ros.publish(world.path)
     done = ros.wait_state('uploaded', t0)
     assert done['verified'] is True and peer.mission == list(bridge.mission.items)
-    # home is on the map's ground under the start (quantised up to whole 1.6 m steps)
-    ground = float(terrain.height(*world.path[0, :2]))
-    assert ground <= done['home'][2] <= ground + 2 * scale
+    # home is the vehicle's (its HOME_POSITION altitude, AMSL)
+    assert done['home'][2] == pytest.approx(world.home[2])
     # a band of unknown cells across the map becomes a wall the path cannot pass
     blocked = np.zeros(terrain.shape, dtype=bool)
     blocked[:, 18:22] = True
@@ -570,6 +586,35 @@ def test_planner_status_gate(ros, world, peers):
     assert peer.uploads == 1 and len(_counts(peer)) == 1
 
 
+def test_vehicle_home_far_from_the_start_is_refused_and_default_return(ros, world, peers):
+    peer = peers(home=home_near(ORIGIN, east_m=world.path[0, 0] + 10000.0,
+                                north_m=world.path[0, 1]))
+    params = _bridge_params(world, peer.port, **FAST_LINK)
+    del params['end_action']                          # the default: a verified return path
+    ros.start_bridge(params)
+    t0 = ros.publish(world.path)
+    failed = ros.wait_state('failed', t0)
+    assert 'home is 1000' in failed['reason'] or 'home is 9999' in failed['reason']
+    assert '(limit 10 m)' in failed['reason'] and peer.uploads == 0 and not _counts(peer)
+    # the mission built before the vehicle was heard had a verified return segment
+    built = [s for s in ros.log(t0) if s['state'] == 'uploading' and s['verification']]
+    assert built and built[0]['end_action'] == 'return'
+    check = built[0]['verification']
+    assert check['return_fidelity']['max_deviation_h_m'] <= 10.0
+    assert [leg['name'] for leg in check['flight']] == ['takeoff', 'first leg', 'mission',
+                                                        'return', 'landing']
+
+
+def test_rtl_with_the_vehicle_return_altitude_is_refused_through_the_peak(ros, world, peers):
+    peer = peers(params={'RTL_ALT': 1000})              # 10 m: home at 200 m through 260 m
+    ros.start_bridge(_bridge_params(world, peer.port, end_action='rtl', rtl_alt_m=200.0,
+                                    **FAST_LINK))
+    t0 = ros.publish(world.path)
+    failed = ros.wait_state('failed', t0)
+    assert 'end action rtl refused: rtl leg: TERRAIN_CLEARANCE' in failed['reason']
+    assert failed['verification']['rtl_alt_m'] == 10.0 and peer.uploads == 0
+
+
 def test_parameters_are_declared_once_and_invalid_changes_are_rejected(ros, world):
     params_file = ROOT / 'config' / 'mission_bridge.yaml'
     values = yaml.safe_load(params_file.read_text())[NODE_NAME]['ros__parameters']
@@ -639,6 +684,7 @@ def test_sigint_while_uploading_exits_zero_and_cancels_on_the_vehicle(world, pee
             _bridge_command() + [
                 '--ros-args', '--params-file', str(ROOT / 'config' / 'mission_bridge.yaml'),
                 '-p', f'scenario_path:={world.scenario_path}', '-p', 'auto_upload:=true',
+                '-p', 'end_action:=land',
                 '-p', f'connection_url:=udpout:127.0.0.1:{peer.port}',
                 '-p', 'item_timeout_s:=30.0'],
             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
