@@ -16,15 +16,19 @@ Offline MAVLink peers and a small scenario for the mission tests (UDP loopback o
 import ctypes
 import select
 import socket
+import struct
 import threading
 import time
 
 from agwo_planner.mavlink import uploader  # noqa: F401  (sets MAVLINK20 before pymavlink)
+from agwo_planner.mavlink.geodesy import deg_to_e7, enu_to_geodetic
 from agwo_planner.mavlink.items import (
     MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_CMD_DO_SET_MISSION_CURRENT, MAV_CMD_MISSION_START,
-    MAV_MISSION_ACCEPTED, MAV_MISSION_ERROR, MAV_MISSION_INVALID_SEQUENCE,
+    MAV_MISSION_ACCEPTED, MAV_MISSION_ERROR, MAV_MISSION_INVALID_SEQUENCE, MAV_MISSION_NO_SPACE,
     MAV_MISSION_OPERATION_CANCELLED, MAV_MISSION_UNSUPPORTED_FRAME, MAV_TYPE_QUADROTOR,
     MissionItem)
+from agwo_planner.mavlink.uploader import (MAV_CMD_GET_HOME_POSITION, MAV_CMD_REQUEST_MESSAGE,
+                                           MSG_ID_GLOBAL_POSITION_INT, MSG_ID_HOME_POSITION)
 import numpy as np
 from pymavlink import mavutil
 
@@ -33,6 +37,40 @@ MAV_TYPE_GCS = 6
 MAV_AUTOPILOT_INVALID = 8
 PX4_FRAMES = frozenset({0, 2, 3, 5, 6})
 PLAIN_FRAME = {5: 0, 6: 3, 11: 10}
+#: The home an ArduPilot reports before its first position fix (and at seq 0 then).
+NO_HOME = (0, 0, 0.0)
+#: Boot window measured on ArduPilot Copter SITL 4.7 (ros_mavlink.md 4.3): MISSION_COUNT
+#: answered MAV_MISSION_NO_SPACE at +0.00, +0.32, +0.63 s after the first heartbeat,
+#: unanswered at +0.93 s, a normal item request at +1.78 s.
+ARDUPILOT_BOOT = {'boot_window_s': 1.8, 'boot_nospace_s': 0.9}
+MAV_PARAM_TYPE_INT32 = 6
+MAV_PARAM_TYPE_REAL32 = 9
+MAV_RESULT_UNSUPPORTED = 3
+
+
+def home_near(origin, east_m=0.0, north_m=0.0, up_m=0.0):
+    """
+    Return a vehicle home ``(lat_e7, lon_e7, alt_m)`` offset from a geodetic origin.
+
+    Parameters
+    ----------
+    origin : tuple
+        ``(lat, lon, alt)`` in degrees and metres AMSL (the plan's start, say).
+    east_m : float
+        Offset east.
+    north_m : float
+        Offset north.
+    up_m : float
+        Altitude above the origin's.
+
+    Returns
+    -------
+    tuple
+        ``(lat_e7, lon_e7, alt_m)``.
+
+    """
+    lat, lon, _ = enu_to_geodetic([east_m, north_m, 0.0], origin)[0]
+    return int(deg_to_e7(lat)), int(deg_to_e7(lon)), float(origin[2]) + up_m
 
 
 def free_udp_port():
@@ -124,7 +162,50 @@ class FakeAutopilot(threading.Thread):
     legacy_requests : bool
         Request items with the legacy MISSION_REQUEST (ArduPilot) instead of _INT.
     home : tuple
-        Vehicle home ``(lat_e7, lon_e7, alt_m)`` reported at seq 0 (ArduPilot).
+        Vehicle home ``(lat_e7, lon_e7, alt_m)`` reported at seq 0 (ArduPilot) and in
+        HOME_POSITION; :data:`NO_HOME` (0, 0, 0) is a vehicle without a fix yet.
+    no_home_silent : bool
+        With :data:`NO_HOME`, send no HOME_POSITION at all (instead of one at 0, 0, 0).
+    params : dict, optional
+        Parameters answered to PARAM_REQUEST_READ (``int`` values are INT32, PX4
+        sends them bytewise; ``float`` values are REAL32); default ``RTL_ALT`` 1500
+        (cm) for ArduPilot, ``RTL_RETURN_ALT`` 60.0 (m) for PX4.  Unknown names get
+        no answer.
+    position : tuple, optional
+        ``(lat_e7, lon_e7, alt_m)`` of GLOBAL_POSITION_INT; default the home.
+    request_message : bool
+        Answer MAV_CMD_REQUEST_MESSAGE; if False it is UNSUPPORTED and HOME_POSITION
+        comes only for the old MAV_CMD_GET_HOME_POSITION.
+    stream_home : bool
+        Send HOME_POSITION with every heartbeat, unasked (PX4 streams it).
+    state_silent : bool
+        Never answer HOME_POSITION, GLOBAL_POSITION_INT or parameter requests.
+    boot_window_s : float
+        For this long after the first heartbeat the mission store is not ready:
+        MISSION_COUNT is answered ``MAV_MISSION_NO_SPACE`` for ``boot_nospace_s`` and
+        not at all for the rest of the window (:data:`ARDUPILOT_BOOT` is the measured
+        ArduPilot SITL window).
+    boot_nospace_s : float, optional
+        NO_SPACE part of the window (default the whole window).
+    alt_readback : str
+        ArduPilot download altitudes: ``'truncate'`` to whole centimetres (as measured
+        on SITL) or ``'round'``.
+    stuck_at_seq : int, optional
+        Hostile: keep requesting this seq for ever, whatever arrives.
+    download_count : int, optional
+        Hostile: report this count to MISSION_REQUEST_LIST.
+    download_fault : str, optional
+        Hostile download: ``'bad_item'`` (item ``download_fault_seq`` has an
+        out-of-range latitude), ``'wrong_seq'`` (every answer carries seq + 1) or
+        ``'garbage'`` (answers are random bytes).
+    download_fault_seq : int
+        Item the ``'bad_item'`` fault hits.
+    upload_garbage : bool
+        Hostile upload: answer MISSION_COUNT (and then periodically) with random bytes,
+        requests for an out-of-range seq, another mission type and another GCS, never
+        a valid request.
+    mute_mission : bool
+        Send heartbeats but never answer any mission message.
     supported_frames : set of int, optional
         Frames accepted; others get ``MAV_MISSION_UNSUPPORTED_FRAME`` (PX4).
     count_result : int, optional
@@ -163,6 +244,11 @@ class FakeAutopilot(threading.Thread):
     """
 
     def __init__(self, *, ardupilot=True, legacy_requests=None, home=None,
+                 no_home_silent=False, params=None, position=None, request_message=True,
+                 stream_home=False, state_silent=False, boot_window_s=0.0,
+                 boot_nospace_s=None, alt_readback='truncate', stuck_at_seq=None,
+                 download_count=None, download_fault=None, download_fault_seq=2,
+                 upload_garbage=False, mute_mission=False,
                  supported_frames=None, count_result=None, fail_at_seq=None,
                  fail_result=MAV_MISSION_ERROR, never_ack=False, silent_after_seq=None,
                  duplicate_request_at=None, premature_ack=False, loss=0.0, seed=0,
@@ -174,7 +260,31 @@ class FakeAutopilot(threading.Thread):
         self.port = self.conn.port.getsockname()[1]
         self.ardupilot = ardupilot
         self.legacy = ardupilot if legacy_requests is None else legacy_requests
-        self.home = home if home is not None else (-353630000, 1491650000, 590.25)
+        self.home = tuple(home) if home is not None else (-353630000, 1491650000, 590.25)
+        self.no_home_silent = no_home_silent
+        if params is None:
+            params = {'RTL_ALT': 1500} if ardupilot else {'RTL_RETURN_ALT': 60.0}
+        self.params = dict(params)
+        self.position = tuple(position) if position is not None else self.home
+        self.request_message = request_message
+        self.stream_home = stream_home
+        self.state_silent = state_silent
+        self.boot_window_s = float(boot_window_s)
+        self.boot_nospace_s = self.boot_window_s if boot_nospace_s is None \
+            else float(boot_nospace_s)
+        if alt_readback not in ('truncate', 'round'):
+            raise ValueError(f"alt_readback must be 'truncate' or 'round', got {alt_readback!r}")
+        self.alt_readback = alt_readback
+        self.stuck_at_seq = stuck_at_seq
+        self.download_count = download_count
+        if download_fault not in (None, 'bad_item', 'wrong_seq', 'garbage'):
+            raise ValueError(f'unknown download_fault {download_fault!r}')
+        self.download_fault = download_fault
+        self.download_fault_seq = download_fault_seq
+        self.upload_garbage = upload_garbage
+        self.mute_mission = mute_mission
+        self.first_heartbeat = None     # monotonic time of the first heartbeat sent
+        self.state_requests = []        # ('home' | 'position' | 'param:<name>', t)
         self.supported_frames = supported_frames
         self.count_result = count_result
         self.fail_at_seq = fail_at_seq
@@ -202,6 +312,7 @@ class FakeAutopilot(threading.Thread):
         self.current = None
         self.started = False
         self._rx = None            # receiving state: dict or None
+        self._rx_garbage = False   # upload_garbage: answering a MISSION_COUNT with junk
 
     # -- sending ------------------------------------------------------------------------
     def _lost(self):
@@ -216,6 +327,12 @@ class FakeAutopilot(threading.Thread):
         if self.silent or not self.conn.clients:
             return
         self.conn.mav.heartbeat_send(MAV_TYPE_QUADROTOR, self.autopilot, 0, 0, 4)
+        if self.first_heartbeat is None:
+            self.first_heartbeat = time.monotonic()
+        if self.stream_home:
+            self._send_home()
+        if self.upload_garbage and self._rx_garbage:
+            self._garbage_burst()
         if self.decoys:
             mav = self.conn.mav
             for comp, kind in ((100, MAV_TYPE_CAMERA), (190, MAV_TYPE_GCS)):
@@ -233,9 +350,75 @@ class FakeAutopilot(threading.Thread):
         name = 'mission_request' if self.legacy else 'mission_request_int'
         self._send(name, target_system=255, target_component=190, seq=seq, mission_type=0)
 
+    def _send_home(self):
+        lat, lon, alt = self.home
+        if (lat, lon) == (0, 0) and self.no_home_silent:
+            return
+        self._send('home_position', latitude=int(lat), longitude=int(lon),
+                   altitude=int(round(alt * 1000)), x=0.0, y=0.0, z=0.0, q=[1.0, 0.0, 0.0, 0.0],
+                   approach_x=0.0, approach_y=0.0, approach_z=0.0)
+
+    def _send_position(self):
+        lat, lon, alt = self.position
+        self._send('global_position_int', time_boot_ms=int(time.monotonic() * 1e3) % 2 ** 32,
+                   lat=int(lat), lon=int(lon), alt=int(round(alt * 1000)),
+                   relative_alt=int(round((alt - self.home[2]) * 1000)), vx=0, vy=0, vz=0,
+                   hdg=65535)
+
+    def _on_param_request(self, msg):
+        name = str(msg.param_id).rstrip('\x00')
+        self.state_requests.append(('param:' + name, time.monotonic()))
+        if self.state_silent or name not in self.params:
+            return
+        value = self.params[name]
+        names = sorted(self.params)
+        if isinstance(value, int):
+            ptype = MAV_PARAM_TYPE_INT32
+            # ArduPilot casts to float; PX4 copies the integer's bytes into the float
+            number = float(value) if self.ardupilot else \
+                struct.unpack('<f', struct.pack('<i', value))[0]
+        else:
+            ptype, number = MAV_PARAM_TYPE_REAL32, float(value)
+        self._send('param_value', param_id=name.encode(), param_value=number, param_type=ptype,
+                   param_count=len(names), param_index=names.index(name))
+
+    def _garbage_burst(self):
+        count = self._rx_garbage
+        self.conn.write(self.rng.integers(0, 256, 40, dtype=np.uint8).tobytes())
+        self._send('mission_request_int', target_system=255, target_component=190,
+                   seq=count + 5, mission_type=0)
+        self._send('mission_request_int', target_system=255, target_component=190, seq=0,
+                   mission_type=2)
+        self._send('mission_request', target_system=42, target_component=190, seq=0,
+                   mission_type=0)
+        self._send('mission_ack', target_system=42, target_component=190,
+                   type=MAV_MISSION_ACCEPTED, mission_type=0)
+
+    def _boot_phase(self):
+        """Return ``'nospace'``, ``'silent'`` or None: where the boot window is now."""
+        if self.boot_window_s <= 0:
+            return None
+        if self.first_heartbeat is None:
+            self.first_heartbeat = time.monotonic()
+        age = time.monotonic() - self.first_heartbeat
+        if age < self.boot_nospace_s:
+            return 'nospace'
+        return 'silent' if age < self.boot_window_s else None
+
     # -- handling -----------------------------------------------------------------------
     def _on_count(self, msg):
         self.events.append(('count', msg.count))
+        boot = self._boot_phase()
+        if boot == 'nospace':
+            self._ack(MAV_MISSION_NO_SPACE)
+            return
+        if boot == 'silent':
+            self.events.append(('boot_silent', msg.count))
+            return
+        if self.upload_garbage:
+            self._rx_garbage = max(int(msg.count), 1)
+            self._garbage_burst()
+            return
         if self.count_result is not None:
             self._ack(self.count_result)
             return
@@ -249,7 +432,7 @@ class FakeAutopilot(threading.Thread):
         now = time.monotonic()
         self._rx = {'count': msg.count, 'expected': 0, 'items': [], 'last_item': now,
                     'last_request': now}
-        self._request(0)
+        self._request(0 if self.stuck_at_seq is None else self.stuck_at_seq)
         if self.duplicate_request_at == 0:
             self._request(0)
 
@@ -258,6 +441,10 @@ class FakeAutopilot(threading.Thread):
         if rx is None:
             if self.ardupilot:
                 self._ack(MAV_MISSION_ERROR)        # GCS_Common: not receiving
+            return
+        if self.stuck_at_seq is not None:           # hostile: never advances
+            rx['last_item'] = rx['last_request'] = time.monotonic()
+            self._request(self.stuck_at_seq)
             return
         if msg.seq != rx['expected']:
             if self.ardupilot:
@@ -307,19 +494,51 @@ class FakeAutopilot(threading.Thread):
                 lat, lon, alt = self.home
                 item = item.replace(frame=0, lat_e7=lat, lon_e7=lon, alt_m=alt)
             else:
+                # stored as int32 centimetres (truncated), read back as float32 metres
+                cm = np.float32(item.alt_m) * np.float32(100.0)
+                cm = int(cm) if self.alt_readback == 'truncate' else round(float(cm))
                 item = item.replace(frame=PLAIN_FRAME.get(item.frame, item.frame),
-                                    alt_m=round(item.alt_m * 100) / 100)
+                                    alt_m=float(np.float32(cm) / np.float32(100.0)))
         return item
 
     def _on_download_request(self, msg):
+        if self.download_fault == 'garbage':
+            self.conn.write(self.rng.integers(0, 256, 40, dtype=np.uint8).tobytes())
+            return
         item = self._download_item(msg.seq)
-        if item is None:
+        if item is None and self.download_fault is None:
             self._ack(5)            # MAV_MISSION_INVALID
             return
+        if item is None:
+            item = MissionItem(seq=msg.seq, frame=3, command=16, lat_e7=self.home[0],
+                               lon_e7=self.home[1], alt_m=50.0)
         fields = item.to_dict()
+        if self.download_fault == 'wrong_seq':
+            fields['seq'] = (msg.seq + 1) % 65536
+        elif self.download_fault == 'bad_item' and msg.seq == self.download_fault_seq:
+            fields['x'] = 2_000_000_000             # latitude 200 degrees
         self._send('mission_item_int', target_system=255, target_component=190, **fields)
 
+    def _on_state_command(self, msg):
+        what = {MSG_ID_HOME_POSITION: 'home', MSG_ID_GLOBAL_POSITION_INT: 'position'}.get(
+            int(msg.param1)) if msg.command == MAV_CMD_REQUEST_MESSAGE else 'home'
+        self.state_requests.append((what or f'message {int(msg.param1)}', time.monotonic()))
+        if self.state_silent:
+            return
+        result = 0
+        if what is None or (msg.command == MAV_CMD_REQUEST_MESSAGE and not self.request_message):
+            result = MAV_RESULT_UNSUPPORTED
+        self._send('command_ack', command=msg.command, result=result, target_system=255,
+                   target_component=190)
+        if result == 0 and what == 'home':
+            self._send_home()
+        elif result == 0:
+            self._send_position()
+
     def _on_command(self, msg):
+        if msg.command in (MAV_CMD_REQUEST_MESSAGE, MAV_CMD_GET_HOME_POSITION):
+            self._on_state_command(msg)
+            return
         result = 0
         if msg.command == MAV_CMD_DO_SET_MISSION_CURRENT and not self.set_current_command:
             result = 3
@@ -337,13 +556,18 @@ class FakeAutopilot(threading.Thread):
 
     def _handle(self, msg):
         kind = msg.get_type()
-        if kind == 'MISSION_COUNT':
+        if self.mute_mission and kind.startswith('MISSION'):
+            return
+        if kind == 'PARAM_REQUEST_READ':
+            self._on_param_request(msg)
+        elif kind == 'MISSION_COUNT':
             self._on_count(msg)
         elif kind == 'MISSION_ITEM_INT':
             self._on_item(msg)
         elif kind == 'MISSION_REQUEST_LIST':
-            self._send('mission_count', target_system=255, target_component=190,
-                       count=len(self.mission), mission_type=0)
+            count = len(self.mission) if self.download_count is None else self.download_count
+            self._send('mission_count', target_system=255, target_component=190, count=count,
+                       mission_type=0)
         elif kind in ('MISSION_REQUEST_INT', 'MISSION_REQUEST'):
             self._on_download_request(msg)
         elif kind == 'MISSION_CLEAR_ALL':
@@ -371,7 +595,8 @@ class FakeAutopilot(threading.Thread):
                     self._ack(MAV_MISSION_OPERATION_CANCELLED)
                 elif now - rx['last_request'] > self.rerequest_s:
                     rx['last_request'] = now
-                    self._request(rx['expected'])
+                    self._request(rx['expected'] if self.stuck_at_seq is None
+                                  else self.stuck_at_seq)
             msg = self.conn.recv_match(blocking=True, timeout=0.01)
             if msg is None or msg.get_type() == 'BAD_DATA' or msg.get_srcSystem() != 255:
                 continue

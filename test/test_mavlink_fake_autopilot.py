@@ -22,17 +22,8 @@ FAST = {'timeout_s': 0.2, 'item_timeout_s': 0.25, 'download_item_timeout_s': 0.1
 
 
 @pytest.fixture
-def link():
-    opened = []
-
-    def open_to(peer):
-        conn = uploader.connect(f'udpout:127.0.0.1:{peer.port}')
-        opened.append(conn)
-        return conn
-
-    yield open_to
-    for conn in opened:
-        conn.close()
+def link(mavlink_client):
+    return mavlink_client
 
 
 def _mission(autopilot='ardupilot', **kwargs):

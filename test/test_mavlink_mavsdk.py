@@ -21,17 +21,8 @@ def autopilot():
 
 
 @pytest.fixture
-def client():
-    conns = []
-
-    def open_to(port):
-        conn = uploader.connect(f'udpout:127.0.0.1:{port}')
-        conns.append(conn)
-        return conn
-
-    yield open_to
-    for conn in conns:
-        conn.close()
+def client(mavlink_client):
+    return mavlink_client
 
 
 def _mission(autopilot, **kwargs):

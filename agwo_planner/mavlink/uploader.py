@@ -39,17 +39,21 @@ whole transfer is restarted with a new ``MISSION_COUNT`` (``attempts``).
 """
 
 from dataclasses import dataclass, field
+import math
 import os
+import struct
 import threading
 import time
 from typing import Callable, Optional, Tuple
 
+from agwo_planner.mavlink.geodesy import GeoPoint
 from agwo_planner.mavlink.items import (
     Autopilot, compare_missions, Comparison, MAV_AUTOPILOT_ARDUPILOTMEGA,
     MAV_AUTOPILOT_INVALID, MAV_AUTOPILOT_PX4, MAV_CMD_DO_SET_MISSION_CURRENT,
     MAV_CMD_MISSION_START, MAV_MISSION_ACCEPTED, MAV_MISSION_INVALID_SEQUENCE,
     MAV_MISSION_OPERATION_CANCELLED, MAV_MISSION_TYPE_MISSION, MAV_TYPE_GCS, Mission,
     mission_result_name, MissionItem)
+from agwo_planner.mavlink.vehicle import RTL_ALTITUDE_PARAMS, VehicleState
 
 # MAVLink 2 framing (mission_type, extensions) must be chosen before pymavlink loads.
 os.environ['MAVLINK20'] = '1'
@@ -69,8 +73,23 @@ DEFAULT_RETRIES = 5
 DEFAULT_ATTEMPTS = 3
 DEFAULT_HEARTBEAT_TIMEOUT_S = 10.0
 HEARTBEAT_PERIOD_S = 1.0
+#: Altitude tolerance of the read-back comparison (m): ArduPilot stores whole
+#: centimetres, truncated (up to 1 cm low), and both ends round to float32 (up to half a
+#: float32 step each, 0.5 mm at 8-16 km), so items.compare_missions' 0.01 m default
+#: fails for about 4 in 10 000 truncated altitudes.
+ALT_TOLERANCE_M = 0.012
+#: Vehicle state (:func:`read_vehicle_state`): wait per request round, and rounds - 1.
+DEFAULT_STATE_TIMEOUT_S = 1.0
+DEFAULT_STATE_RETRIES = 2
 # Longest blocking read, so that cancellation and heartbeats stay responsive.
 _POLL_S = 0.05
+
+MAV_CMD_GET_HOME_POSITION = 410
+MAV_CMD_REQUEST_MESSAGE = 512
+MSG_ID_GLOBAL_POSITION_INT = 33
+MSG_ID_HOME_POSITION = 242
+# MAV_PARAM_TYPE of integer parameters -> struct format of PX4's bytewise encoding.
+_BYTEWISE_FORMATS = {1: '<B', 2: '<b', 3: '<H', 4: '<h', 5: '<I', 6: '<i'}
 
 MAV_RESULT_NAMES = {0: 'MAV_RESULT_ACCEPTED', 1: 'MAV_RESULT_TEMPORARILY_REJECTED',
                     2: 'MAV_RESULT_DENIED', 3: 'MAV_RESULT_UNSUPPORTED',
@@ -89,8 +108,8 @@ class MissionUploadError(RuntimeError):
     Attributes
     ----------
     phase : str
-        ``'heartbeat'``, ``'clear'``, ``'upload'``, ``'download'``, ``'verify'``,
-        ``'set_current'`` or ``'start'``.
+        ``'heartbeat'``, ``'state'``, ``'clear'``, ``'upload'``, ``'download'``,
+        ``'verify'``, ``'set_current'`` or ``'start'``.
     result : int or None
         The MAV_MISSION_RESULT (or MAV_RESULT for commands) received, if any.
     result_name : str
@@ -441,6 +460,180 @@ def wait_heartbeat(conn, *, target_system=None, target_component=AUTOPILOT_COMPO
     except _Cancelled:
         raise MissionCancelledError('cancelled while waiting for the heartbeat',
                                     phase='heartbeat', result_name='CANCELLED') from None
+
+
+def _flavour(autopilot, target):
+    """Return the Autopilot flavour named by ``autopilot`` or, if None, by the heartbeat."""
+    if autopilot is None:
+        return {MAV_AUTOPILOT_ARDUPILOTMEGA: Autopilot.ARDUPILOT,
+                MAV_AUTOPILOT_PX4: Autopilot.PX4}.get(target.autopilot)
+    if isinstance(autopilot, Autopilot):
+        return autopilot
+    try:
+        return Autopilot(str(autopilot).lower())
+    except ValueError:
+        raise ValueError(f"autopilot must be 'ardupilot', 'px4' or None, got {autopilot!r}") \
+            from None
+
+
+def _param_value(msg, flavour):
+    """Return a PARAM_VALUE's number; PX4 sends integer parameters bytewise in the float."""
+    value = float(msg.param_value)
+    fmt = _BYTEWISE_FORMATS.get(int(msg.param_type))
+    if flavour is Autopilot.PX4 and fmt is not None:
+        raw = struct.pack('<f', value)
+        value = float(struct.unpack(fmt, raw[:struct.calcsize(fmt)])[0])
+    return value
+
+
+def _geo(lat_e7, lon_e7, alt_mm):
+    """Return a GeoPoint of MAVLink degE7 / mm fields, or None for 0, 0 (no position)."""
+    if int(lat_e7) == 0 and int(lon_e7) == 0:
+        return None
+    return GeoPoint(int(lat_e7) * 1e-7, int(lon_e7) * 1e-7, int(alt_mm) / 1000.0)
+
+
+def read_vehicle_state(conn, *, target, autopilot=None, timeout_s=DEFAULT_STATE_TIMEOUT_S,
+                       retries=DEFAULT_STATE_RETRIES, cancel_event=None, progress=None):
+    """
+    Read the vehicle's home, position and return altitude before an upload.
+
+    Three requests go out together and the unanswered ones are re-sent every
+    ``timeout_s``, ``retries + 1`` rounds at most, so the call ends within
+    ``(retries + 1) * timeout_s`` seconds whatever the vehicle does:
+
+    * ``HOME_POSITION`` (242) with ``MAV_CMD_REQUEST_MESSAGE``; a stack that answers the
+      command UNSUPPORTED is asked with the old ``MAV_CMD_GET_HOME_POSITION``, and a
+      HOME_POSITION the vehicle streams on its own is taken too.  Latitude = longitude
+      = 0 (ArduPilot before its first position fix) means no home;
+    * ``GLOBAL_POSITION_INT`` (33) the same way (0, 0 means no fix);
+    * the return altitude with ``PARAM_REQUEST_READ``: ArduPilot ``RTL_ALT`` in
+      centimetres (0 means "return at the current altitude", reported as 0 m), PX4
+      ``RTL_RETURN_ALT`` in metres (integer parameters decoded from PX4's bytewise
+      encoding).
+
+    Altitudes are AMSL metres (the messages' millimetres / 1000).  What the vehicle
+    does not answer stays None (with a note); deciding to refuse is the caller's.
+
+    Parameters
+    ----------
+    conn : pymavlink connection
+        The link.
+    target : Target
+        The autopilot (see :func:`wait_heartbeat`).
+    autopilot : Autopilot or str, optional
+        Flavour deciding the parameter; default from the heartbeat (a generic
+        autopilot gets no parameter read).
+    timeout_s : float
+        Wait per round of requests.
+    retries : int
+        Rounds after the first.
+    cancel_event : threading.Event, optional
+        Set it to give up at once.
+    progress : callable, optional
+        Called with a :class:`Progress` (phase ``'state'``) per round and at the end.
+
+    Returns
+    -------
+    VehicleState
+        Home, position, return altitude and notes.
+
+    Raises
+    ------
+    MissionCancelledError
+        If ``cancel_event`` is set.
+    ValueError
+        If an argument is invalid.
+
+    """
+    _check_timing(timeout_s, timeout_s, retries)
+    flavour = _flavour(autopilot, target)
+    param_name, param_unit = RTL_ALTITUDE_PARAMS.get(flavour.value, ('', 1.0)) \
+        if flavour is not None else ('', 1.0)
+    link = _Link(conn, target, cancel_event)
+    mav = conn.mav
+    tgt = {'target_system': target.system, 'target_component': target.component}
+    got = {'home': False, 'position': False, 'param': not param_name}
+    home = position = rtl_alt_m = None
+    notes = []
+    home_command = MAV_CMD_REQUEST_MESSAGE
+
+    def request(what):
+        if what == 'home' and home_command == MAV_CMD_GET_HOME_POSITION:
+            mav.command_long_send(command=MAV_CMD_GET_HOME_POSITION, confirmation=0, param1=0,
+                                  param2=0, param3=0, param4=0, param5=0, param6=0, param7=0,
+                                  **tgt)
+        elif what in ('home', 'position'):
+            message = MSG_ID_HOME_POSITION if what == 'home' else MSG_ID_GLOBAL_POSITION_INT
+            mav.command_long_send(command=MAV_CMD_REQUEST_MESSAGE, confirmation=0,
+                                  param1=message, param2=0, param3=0, param4=0, param5=0,
+                                  param6=0, param7=0, **tgt)
+        else:
+            mav.param_request_read_send(param_id=param_name.encode(), param_index=-1, **tgt)
+
+    end = time.monotonic() + (retries + 1) * timeout_s
+    try:
+        for rounds in range(retries + 1):
+            missing = [what for what, ok in got.items() if not ok]
+            if not missing:
+                break
+            _progress(progress, phase='state', done=3 - len(missing), total=3, retries=rounds,
+                      message='requesting ' + ', '.join(missing))
+            for what in missing:
+                request(what)
+            deadline = min(time.monotonic() + timeout_s, end)
+            while not all(got.values()):
+                msg = link.recv(deadline)
+                if msg is None:
+                    break
+                kind = msg.get_type()
+                if kind == 'HOME_POSITION' and not got['home']:
+                    got['home'] = True
+                    home = _geo(msg.latitude, msg.longitude, msg.altitude)
+                    if home is None:
+                        notes.append('the vehicle reports no home yet (HOME_POSITION 0, 0)')
+                elif kind == 'GLOBAL_POSITION_INT' and not got['position']:
+                    got['position'] = True
+                    position = _geo(msg.lat, msg.lon, msg.alt)
+                    if position is None:
+                        notes.append('the vehicle has no position fix '
+                                     '(GLOBAL_POSITION_INT 0, 0)')
+                elif kind == 'PARAM_VALUE' and not got['param'] \
+                        and str(msg.param_id).rstrip('\x00') == param_name:
+                    got['param'] = True
+                    value = _param_value(msg, flavour) * param_unit
+                    if math.isfinite(value) and value >= 0:
+                        rtl_alt_m = value
+                    else:
+                        notes.append(f'{param_name} is {value:g} m, not a return altitude')
+                elif kind == 'COMMAND_ACK' and int(msg.command) == MAV_CMD_REQUEST_MESSAGE \
+                        and int(msg.result) == MAV_RESULT_UNSUPPORTED \
+                        and home_command == MAV_CMD_REQUEST_MESSAGE and not got['home']:
+                    home_command = MAV_CMD_GET_HOME_POSITION
+                    notes.append('MAV_CMD_REQUEST_MESSAGE unsupported: asked with '
+                                 'MAV_CMD_GET_HOME_POSITION')
+                    request('home')
+    except _Cancelled:
+        raise MissionCancelledError('cancelled while reading the vehicle state', phase='state',
+                                    result_name='CANCELLED') from None
+    waited = f'{(retries + 1)} requests, {timeout_s:g} s apart'
+    if not got['home']:
+        notes.append(f'no HOME_POSITION after {waited}')
+    if not got['position']:
+        notes.append(f'no GLOBAL_POSITION_INT after {waited}')
+    if not got['param']:
+        notes.append(f'no PARAM_VALUE {param_name} after {waited}')
+    elif not param_name:
+        notes.append(f'return altitude not read: autopilot {target.autopilot_name} has no '
+                     'known parameter for it')
+    if rtl_alt_m == 0 and flavour is Autopilot.ARDUPILOT:
+        notes.append('RTL_ALT is 0: ArduPilot returns at its current altitude')
+    state = VehicleState(home=home, position=position, rtl_alt_m=rtl_alt_m,
+                         rtl_param=param_name if rtl_alt_m is not None else '',
+                         notes=tuple(notes))
+    _progress(progress, phase='state', done=sum(got.values()), total=3,
+              message='home ' + ('unknown' if home is None else 'read'))
+    return state
 
 
 def _send_item(link, item):
@@ -1117,7 +1310,8 @@ def upload_mission(conn, mission, *, target=None, autopilot=None, clear=False, v
                                             retries=retries, attempts=attempts,
                                             progress=progress,
                                             cancel_event=cancel_event)
-        comparison = compare_missions(items, downloaded, home_at_seq0=home_at_seq0)
+        comparison = compare_missions(items, downloaded, home_at_seq0=home_at_seq0,
+                                      alt_tolerance_m=ALT_TOLERANCE_M)
         notes.extend(comparison.notes)
         if not comparison.ok:
             raise MissionVerifyError(

@@ -12,7 +12,7 @@ fly.  Altitudes here are AMSL metres (MAVLink's ``altitude`` fields, mm / 1000).
 
 from dataclasses import dataclass
 import math
-from typing import Optional
+from typing import Optional, Tuple
 
 from agwo_planner.mavlink.geodesy import GeoPoint
 
@@ -37,6 +37,8 @@ class VehicleState:
         ``RTL_RETURN_ALT``); None when it could not be read.
     rtl_param : str
         Name of the parameter ``rtl_alt_m`` came from ('' when none was read).
+    notes : tuple of str
+        What was missing or special (no home yet, a parameter not answered ...).
 
     """
 
@@ -44,6 +46,7 @@ class VehicleState:
     position: Optional[GeoPoint] = None
     rtl_alt_m: Optional[float] = None
     rtl_param: str = ''
+    notes: Tuple[str, ...] = ()
 
     def __post_init__(self):
         for name in ('home', 'position'):
@@ -57,8 +60,20 @@ class VehicleState:
                 raise ValueError(f'VehicleState.rtl_alt_m must be finite and >= 0, '
                                  f'got {self.rtl_alt_m!r}')
             object.__setattr__(self, 'rtl_alt_m', value)
+        object.__setattr__(self, 'notes', tuple(str(note) for note in self.notes))
 
     @property
     def has_home(self):
         """Return True when the vehicle reported a home position."""
         return self.home is not None
+
+    @property
+    def returns_at_current_alt(self):
+        """
+        Return True when the return leg is flown at the vehicle's current altitude.
+
+        ArduPilot's ``RTL_ALT`` 0 means exactly that; in general the vehicle climbs to
+        ``rtl_alt_m`` above home or stays higher if it already is, which for 0 is the
+        same rule.
+        """
+        return self.rtl_alt_m == 0.0
