@@ -23,6 +23,7 @@ import time
 from agwo_planner.env.scenario import load_scenario
 from agwo_planner.mavlink.flight import build_verified, FlightModel
 from agwo_planner.mavlink.geodesy import geodetic_to_map_xy, GeoPoint
+from agwo_planner.mavlink.thinning import path_deviation
 from agwo_planner.mavlink.items import (MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT,
                                         MAV_MISSION_DENIED, MAV_MISSION_OPERATION_CANCELLED)
 from agwo_planner.planning.cost import Limits
@@ -96,8 +97,9 @@ class World:
         self.unsafe_path = np.linspace(self.scenario.start, self.scenario.goal, 60)
         # the vehicle stands at the start, on the ground (its HOME_POSITION, AMSL)
         x, y = self.path[0, :2]
-        self.home = home_near(ORIGIN, east_m=x, north_m=y,
-                              up_m=float(self.env.dem.height(x, y)))
+        lat_e7, lon_e7, alt = home_near(ORIGIN, east_m=x, north_m=y,
+                                        up_m=float(self.env.dem.height(x, y)))
+        self.home = (lat_e7, lon_e7, round(alt * 1000.0) / 1000.0)     # HOME_POSITION has mm
         self.model = FlightModel(self.env, d_t_min=self.scenario.d_t_min,
                                  d_t_max=self.scenario.d_t_max,
                                  limits=Limits(**self.scenario.limits))
@@ -405,8 +407,8 @@ def test_unsafe_path_is_refused_and_nothing_is_sent(ros, world, peers):
     ros.start_bridge(_bridge_params(world, peer.port, **FAST_LINK))
     t0 = ros.publish(world.unsafe_path)
     failed = ros.wait_state('failed', t0)
-    assert failed['reason'].startswith('not verified: the unthinned path is not safe: '
-                                       'terrain clearance'), failed['reason']
+    assert failed['reason'].startswith('not verified: unsafe mission: the unthinned path is '
+                                       'not safe: TERRAIN_CLEARANCE'), failed['reason']
     assert failed['verified'] is False and failed['items'] == 0
     result, _ = ros.call(f'/{NODE_NAME}/upload')
     assert not result.success and result.message.startswith('not verified: ')
@@ -433,11 +435,13 @@ def test_without_terrain_it_refuses_unless_allow_unverified(ros, world, peers):
     t0 = ros.publish(world.path)
     done = ros.wait_state('uploaded', t0)
     assert done['verified'] is False and peer.uploads == 1
-    # without terrain, home is at the origin's altitude; and with a verifier that accepts
-    # anything the thinning merges the path down to its end points (through the peak)
+    # without terrain, home is at the origin's altitude; with nothing to verify against the
+    # thinning is bounded only by the deviation from the Path, and the return is a landing
     commands = [i.command for i in peer.mission[1:4]]
     assert commands == [MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_WAYPOINT]
-    assert len(peer.mission) == 5
+    assert peer.mission == list(bridge.mission.items) and peer.mission[-1].command == 21
+    dev_h, dev_v = path_deviation(world.path, bridge.mission.keep)
+    assert dev_h <= 10.0 and dev_v <= 5.0 and len(bridge.mission.waypoints) < len(world.path)
     assert peer.mission[1].alt_m == pytest.approx(world.path[0, 2], abs=1e-3)
     assert wait_for(lambda: ros.diagnostics and ros.diagnostics[-1][1].level ==
                     DiagnosticStatus.WARN, 3.0)

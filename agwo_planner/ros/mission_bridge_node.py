@@ -940,6 +940,7 @@ class MissionBridgeNode(Node):
                         if not self._current(job):
                             return CANCELLED, {'reason': 'cancelled'}
                         plan['report'] = checked.report()
+                        plan['mission'] = mission        # what goes to the vehicle
                     fields['mission'] = mission
                 result = uploader.upload_mission(
                     conn, mission, target=target, clear=settings.clear_first,
