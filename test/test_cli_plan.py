@@ -118,7 +118,7 @@ def test_mission_waypoints_of_a_dem_plan_are_exact_in_the_raster_crs(tmp_path):
     assert main(['plan', '--dem', str(DEM), '--start', '300,500,320', '--goal', '4900,3900,330',
                  '--seed', '4', '--json', str(plan_file), '--quiet']) == 0
     assert main(['mission', 'export', '--plan', str(plan_file), '--format', 'wpl',
-                 '--out', str(wpl)]) == 0
+                 '--out', str(wpl), '--end', 'land']) == 0      # only the planned waypoints
     georef = load_raster(DEM).georef
     path = np.array(json.loads(plan_file.read_text())['path'])
     rows = [line.split('\t') for line in wpl.read_text().splitlines()[1:]]
