@@ -15,7 +15,7 @@ from agwo_planner.mavlink.flight import (build_verified, FlightModel, MissionRef
                                          PROBABILITY_EPS, verify_flight)
 from agwo_planner.mavlink.geodesy import GeoPoint
 from agwo_planner.mavlink.items import item_map_z, MAV_CMD_NAV_WAYPOINT
-from agwo_planner.mavlink.thinning import path_deviation
+from agwo_planner.mavlink.thinning import path_deviation, thin_path_indices
 from agwo_planner.planning.fitness import max_crash_probability, polyline_fitness
 import numpy as np
 import pytest
@@ -83,6 +83,7 @@ def _check_fidelity(plan_file, doc, bound_h=10.0, bound_v=5.0):
     assert fid['max_deviation_h_m'] <= bound_h and fid['max_deviation_v_m'] <= bound_v
     p = fid['max_crash_probability']
     assert p['mission'] <= p['path'] + PROBABILITY_EPS
+    assert p['mission_nominal'] <= p['path_nominal'] + PROBABILITY_EPS
     assert fid['cost']['mission']['total'] <= fid['cost']['path']['total'] * 1.01
     return plan, path
 
@@ -243,3 +244,19 @@ def test_home_ten_km_off_is_refused_with_the_distance():
     legs = {g.name: g for g in done.flight.legs}
     assert legs['first leg'].ok and legs['first leg'].length_m == pytest.approx(10000.0)
     assert done.report()['home']['offset_from_start_m'] == pytest.approx(10000.0)
+
+
+def test_thinning_keeps_the_corners_that_would_cut_into_the_threat_band():
+    cone = ConeThreat(500.0, 500.0, 300.0, 0.0, 100.0)    # its threat band ends near 150 m
+    env = Environment.from_dem(Grid(np.zeros((41, 41)), 0.0, 0.0, 25.0, 25.0), cones=(cone,))
+    m = _model(env)
+    a = np.linspace(np.pi, 2 * np.pi, 600)
+    path = np.column_stack([500 + 150 * np.cos(a), 500 + 150 * np.sin(a), np.full(600, 50.0)])
+    assert m.nominal_probability(path) == 0.0 and m.reference(path)[0] == 0.0
+    checked = thin_path_indices(path, m.path_checker(path))
+    bounded = thin_path_indices(path, lambda points: (True, ''))   # deviation bounds only
+    assert len(checked) > len(bounded)
+    fid = m.fidelity(path, checked)
+    assert fid['max_crash_probability']['mission'] == 0.0
+    assert fid['max_crash_probability']['mission_nominal'] == 0.0
+    assert m.max_probability(path[bounded])[0] > 0.0        # what the bounds alone allow

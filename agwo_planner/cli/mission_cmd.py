@@ -501,7 +501,8 @@ def _describe_mission(plan, verified, args, out):
         print(f'{name}: max deviation {fid["max_deviation_h_m"]:.2f} m horizontal (bound '
               f'{args.max_dev_h:g}), {fid["max_deviation_v_m"]:.2f} m vertical (bound '
               f'{args.max_dev_v:g}); max crash probability mission {p["mission"]:.4f}, path '
-              f'{p["path"]:.4f}; cost mission {c["mission"]["total"]:.4f}, path '
+              f'{p["path"]:.4f} (track envelope; nominal {p["mission_nominal"]:.4f}, '
+              f'{p["path_nominal"]:.4f}); cost mission {c["mission"]["total"]:.4f}, path '
               f'{c["path"]["total"]:.4f} ({100 * c["relative"]:+.2f} %, tolerance '
               f'{100 * c["tolerance"]:g} %)', file=out)
     legs = ', '.join(f'{leg.name} ok' for leg in verified.flight.legs)

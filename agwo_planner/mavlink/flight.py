@@ -213,6 +213,11 @@ class FlightModel:
                                      d_t_max=self.d_t_max, spacing=self.spacing, h_m=self.h,
                                      v_m=self.v)
 
+    def nominal_probability(self, points):
+        """Return the largest eq. 7 probability on the nominal track ``points (m, 3)``."""
+        return max_crash_probability(self.env, points, d_t_min=self.d_t_min,
+                                     d_t_max=self.d_t_max, spacing=self.spacing)[0]
+
     def fitness(self, points):
         """Return the eq. 4-9 fitness of a polyline ``points (m, 3)`` at the model's sampling."""
         return polyline_fitness(self.env, points, d_t_min=self.d_t_min, d_t_max=self.d_t_max,
@@ -351,8 +356,9 @@ class FlightModel:
         Return ``is_safe(points) -> (ok, reason)`` for thinnings of ``path``.
 
         A polyline is safe when it passes :meth:`check_track`, its crash probability
-        never exceeds the path's maximum, and its eq. 4 cost exceeds the path's by at
-        most ``cost_tolerance`` (relative).
+        never exceeds the path's maximum (both at the worst point of the envelope, and
+        both on the nominal tracks), and its eq. 4 cost exceeds the path's by at most
+        ``cost_tolerance`` (relative).
 
         Parameters
         ----------
@@ -366,12 +372,17 @@ class FlightModel:
 
         """
         limit_p, ref = self.reference(path)
+        limit_nominal = self.nominal_probability(path)
         budget = ref.total * (1.0 + self.cost_tolerance)
 
         def is_safe(points):
             leg = self.check_track(points, name='mission', max_probability=limit_p)
             if not leg.ok:
                 return False, leg.reason
+            nominal = self.nominal_probability(points)
+            if nominal > limit_nominal + PROBABILITY_EPS:
+                return False, (f'crash probability {nominal:.4f} on the nominal track exceeds '
+                               f'the path maximum {limit_nominal:.4f} (eq. 7)')
             total = self.fitness(points).total
             if total > budget + 1e-12:
                 return False, (f'eq. 4 cost {total:.4f} exceeds the path cost {ref.total:.4f} by '
@@ -395,7 +406,8 @@ class FlightModel:
         -------
         dict
             ``max_deviation_h_m``, ``max_deviation_v_m``, ``max_crash_probability``
-            (``path`` and ``mission``, at the worst point of the envelope),
+            (``path`` and ``mission`` at the worst point of the envelope,
+            ``path_nominal`` and ``mission_nominal`` on the nominal tracks),
             ``cost`` (``path`` and ``mission`` fitness breakdowns, ``difference`` and
             ``relative``), ``waypoints`` and ``path_points``.
 
@@ -415,7 +427,10 @@ class FlightModel:
         diff = f_mission.total - f_path.total
         return {'path_points': len(pts), 'waypoints': len(keep),
                 'max_deviation_h_m': dev_h, 'max_deviation_v_m': dev_v,
-                'max_crash_probability': {'path': p_path, 'mission': p_mission},
+                'max_crash_probability': {'path': p_path, 'mission': p_mission,
+                                          'path_nominal': self.nominal_probability(pts),
+                                          'mission_nominal':
+                                              self.nominal_probability(mission)},
                 'cost': {'path': breakdown(f_path), 'mission': breakdown(f_mission),
                          'difference': diff,
                          'relative': diff / f_path.total if f_path.total > 0 else 0.0,
