@@ -98,3 +98,25 @@ def test_geopoint_validation_and_parsing():
         GeoPoint(0.0, 0.0, float('inf'))
     with pytest.raises(ValueError, match='missing alt'):
         GeoPoint.from_mapping({'lat': 1.0, 'lon': 2.0})
+
+
+def test_geodetic_to_map_xy_inverts_an_exact_map_conversion():
+    from agwo_planner.mavlink.geodesy import geodetic_to_map_xy, map_to_global
+
+    origin = (-10.509, 105.610, 0.0)
+    shifted = (-10.5, 105.62, 0.0)           # a map frame that is not the origin's ENU plane
+
+    def to_geodetic(x, y):
+        lla = map_to_global(np.column_stack([np.asarray(x) * 1.0004 + 300.0,
+                                             np.asarray(y) * 0.9996 - 120.0,
+                                             np.zeros(np.size(x))]), shifted)
+        return lla[:, 0], lla[:, 1]
+
+    for x, y in [(0.0, 0.0), (5200.0, 4300.0), (-800.0, 2500.0)]:
+        lat, lon = to_geodetic(np.array([x]), np.array([y]))
+        got = geodetic_to_map_xy(float(lat[0]), float(lon[0]), origin, to_geodetic)
+        assert np.hypot(got[0] - x, got[1] - y) < 1e-3
+    # without a conversion it is the ENU plane's inverse
+    lla = map_to_global([[1234.5, -678.9, 0.0]], origin)[0]
+    assert np.allclose(geodetic_to_map_xy(lla[0], lla[1], origin), (1234.5, -678.9),
+                       atol=1e-6)
