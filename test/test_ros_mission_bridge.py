@@ -23,9 +23,9 @@ import time
 from agwo_planner.env.scenario import load_scenario
 from agwo_planner.mavlink.flight import build_verified, FlightModel
 from agwo_planner.mavlink.geodesy import geodetic_to_map_xy, GeoPoint
-from agwo_planner.mavlink.thinning import path_deviation
 from agwo_planner.mavlink.items import (MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT,
                                         MAV_MISSION_DENIED, MAV_MISSION_OPERATION_CANCELLED)
+from agwo_planner.mavlink.thinning import path_deviation
 from agwo_planner.planning.cost import Limits
 from agwo_planner.planning.planner import plan, PlannerConfig
 from agwo_planner.planning.verify import verify_polyline
