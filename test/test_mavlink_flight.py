@@ -27,12 +27,12 @@ PAPER_ORIGIN = '--origin=-35.36,149.16,584'
 
 
 def _dem_folder():
-    folders = [p for p in os.environ.get('AGWO_DATA_DIR', '').split(os.pathsep) if p]
-    folders.append(str(ROOT.parent / 'shared' / 'data'))
-    for folder in folders:
-        if (Path(folder) / DEM).is_file():
-            return folder
-    pytest.skip(f'{DEM} not found in {folders} (set AGWO_DATA_DIR to its folder)')
+    candidates = os.environ.get('AGWO_DATA_DIR', '').split(os.pathsep) + [
+        str(ROOT.parent / 'shared' / 'data')]
+    found = [f for f in candidates if f and (Path(f) / DEM).is_file()]
+    if not found:
+        pytest.skip(f'{DEM} not found in {candidates} (set AGWO_DATA_DIR to its folder)')
+    return found[0]
 
 
 @pytest.fixture(scope='module')

@@ -7,8 +7,10 @@ Inputs: ``plan`` (nav_msgs/Path in the ENU ``map`` frame, the planner's output),
 terrain to verify against (``scenario_path`` / ``dem_path`` parameters, or the
 ``map`` OccupancyGrid and ``elevation`` Image topics read exactly like the planner
 node reads them), and the planner's ``~/status`` (parameter ``planner_status_topic``).
-Outputs: ``~/status`` (std_msgs/String holding JSON, transient local) and
-``/diagnostics`` (``'<node>: mission'``); services ``~/upload`` and ``~/cancel``
+Outputs: ``~/status`` (std_msgs/String holding JSON, transient local; its
+``verification`` holds the deviation, crash probabilities, costs, home offset, RTL
+altitude and every flight part of the last check) and ``/diagnostics``
+(``'<node>: mission'``); services ``~/upload`` and ``~/cancel``
 (std_srvs/Trigger).  Parameters: :data:`SPECS`, declared in :func:`declare_parameters`.
 
 Every Path is turned into a mission by the pure
