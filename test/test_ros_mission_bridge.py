@@ -34,7 +34,7 @@ from agwo_planner.ros.mission_bridge_node import (LATCHED, MissionBridgeNode, NO
                                                   NODE_NAME, SPECS)
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import domain_coordinator
-from mavlink_testkit import FakeAutopilot, home_near
+from mavlink_testkit import FakeAutopilot, home_near, NO_HOME
 from nav_msgs.msg import OccupancyGrid, Path
 import numpy as np
 import pytest
@@ -607,6 +607,15 @@ def test_vehicle_home_far_from_the_start_is_refused_and_default_return(ros, worl
     assert check['return_fidelity']['max_deviation_h_m'] <= 10.0
     assert [leg['name'] for leg in check['flight']] == ['takeoff', 'first leg', 'mission',
                                                         'return', 'landing']
+
+
+def test_a_vehicle_without_home_gets_nothing(ros, world, peers):
+    peer = peers(home=NO_HOME)                          # ArduPilot before its first fix
+    ros.start_bridge(_bridge_params(world, peer.port, **FAST_LINK))
+    t0 = ros.publish(world.path)
+    failed = ros.wait_state('failed', t0)
+    assert 'the vehicle reports no home position yet' in failed['reason']
+    assert failed['verified'] is False and not _counts(peer) and peer.uploads == 0
 
 
 def test_rtl_with_the_vehicle_return_altitude_is_refused_through_the_peak(ros, world, peers):

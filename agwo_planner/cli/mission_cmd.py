@@ -460,8 +460,7 @@ def _verified(ctx, args, *, home_xy, home_alt, home_latlon, home_source, rtl_alt
             to_geodetic=ctx['to_geodetic'], terrain_alt=ctx['terrain_alt'], rtl_alt_m=rtl_alt,
             return_path=back, extra_is_safe=ctx['is_safe'])
     except MissionRefused as exc:
-        _write_report(args, {'ok': False, 'reason': exc.reason, **exc.report,
-                             'reason_detail': exc.reason})
+        _write_report(args, {**exc.report, 'ok': False, 'reason': exc.reason})
         raise _Exit(EXIT_FAILURE, exc.reason) from None
     except ValueError as exc:
         raise _Exit(EXIT_BAD_INPUT, str(exc)) from None
@@ -505,6 +504,8 @@ def _describe_mission(plan, verified, args, out):
               f'{p["path_nominal"]:.4f}); cost mission {c["mission"]["total"]:.4f}, path '
               f'{c["path"]["total"]:.4f} ({100 * c["relative"]:+.2f} %, tolerance '
               f'{100 * c["tolerance"]:g} %)', file=out)
+    if verified.rtl_alt_m is not None:
+        print(f'rtl: return altitude {verified.rtl_alt_m:g} m above home', file=out)
     legs = ', '.join(f'{leg.name} ok' for leg in verified.flight.legs)
     envelope = verified.fidelity['envelope_m']
     print(f'flight: verified with a {envelope["horizontal"]:g} m / {envelope["vertical"]:g} m '
@@ -675,9 +676,10 @@ def _upload(args, *, out, err, is_safe):
                                             progress=progress)
         if state.home is None:
             _write_report(args, {'ok': False, 'reason': 'no home'})
+            said = f' ({"; ".join(state.notes)})' if state.notes else ''
             raise _Exit(EXIT_FAILURE, 'the vehicle reports no home position yet (no position '
                                       'fix?): the takeoff and the leg to the first waypoint '
-                                      'cannot be verified; nothing uploaded')
+                                      f'cannot be verified; nothing uploaded{said}')
         origin = ctx['origin']
         hx, hy = geodetic_to_map_xy(state.home.lat, state.home.lon, origin, ctx['to_geodetic'])
         rtl = state.rtl_alt_m

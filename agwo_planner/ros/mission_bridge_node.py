@@ -1062,9 +1062,10 @@ class MissionBridgeNode(Node):
         """Rebuild and re-verify the mission with the vehicle's home and RTL altitude."""
         settings, plan = job.settings, job.plan
         if state.home is None:
+            said = f' ({"; ".join(state.notes)})' if state.notes else ''
             raise _Refused('the vehicle reports no home position yet (no position fix?): the '
                            'takeoff and the leg to the first waypoint cannot be verified; '
-                           'nothing uploaded', verified=False)
+                           f'nothing uploaded{said}', verified=False)
         rtl = state.rtl_alt_m
         if settings.end_action is EndAction.RTL and rtl is None:
             raise _Refused('end action rtl: the vehicle did not report its RTL altitude, so '
