@@ -330,7 +330,7 @@ def add_parser(subparsers):
     _add_build_options(exp, autopilot_required=False)
     exp.add_argument('--home-alt', type=_finite, metavar='M',
                      help='ground altitude AMSL at home (the start; default: the origin '
-                          'altitude + the DEM under the start, else the origin altitude)')
+                          'altitude + the DEM, else the fused terrain, under the start)')
     exp.add_argument('--rtl-alt', type=_nonnegative, metavar='M',
                      help="the vehicle's RTL altitude above home (RTL_ALT / 100 or "
                           'RTL_RETURN_ALT); required for --end rtl')
