@@ -85,16 +85,19 @@ def test_wrong_flavour_is_refused_before_any_upload(link):
     assert not [e for e in peer.events if e[0] == 'count']
 
 
-@pytest.mark.parametrize('code, name', [(MAV_MISSION_NO_SPACE, 'MAV_MISSION_NO_SPACE'),
-                                        (MAV_MISSION_DENIED, 'MAV_MISSION_DENIED')])
-def test_count_refused(link, code, name):
+@pytest.mark.parametrize('code, name, boot_retry_s', [
+    (MAV_MISSION_DENIED, 'MAV_MISSION_DENIED', 5.0),       # never a boot refusal
+    (MAV_MISSION_NO_SPACE, 'MAV_MISSION_NO_SPACE', 0.0),   # boot retries disabled
+])
+def test_count_refused_at_once(link, code, name, boot_retry_s):
     with FakeAutopilot(count_result=code) as peer:
         t0 = time.monotonic()
         with pytest.raises(uploader.MissionRejectedError) as info:
-            uploader.upload_mission(link(peer), _mission(), **FAST)
+            uploader.upload_mission(link(peer), _mission(), boot_retry_s=boot_retry_s, **FAST)
     assert time.monotonic() - t0 < 1.5                 # errors end at once, no retries
     assert info.value.result_name == name and info.value.seq is None
     assert f'{name} in answer to MISSION_COUNT' in str(info.value)
+    assert 'kept refusing' not in str(info.value)
     assert [e for e in peer.events if e[0] == 'count'] == [('count', len(_mission().items))]
 
 

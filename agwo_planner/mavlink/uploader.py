@@ -50,9 +50,9 @@ from agwo_planner.mavlink.geodesy import GeoPoint
 from agwo_planner.mavlink.items import (
     Autopilot, compare_missions, Comparison, MAV_AUTOPILOT_ARDUPILOTMEGA,
     MAV_AUTOPILOT_INVALID, MAV_AUTOPILOT_PX4, MAV_CMD_DO_SET_MISSION_CURRENT,
-    MAV_CMD_MISSION_START, MAV_MISSION_ACCEPTED, MAV_MISSION_INVALID_SEQUENCE,
-    MAV_MISSION_OPERATION_CANCELLED, MAV_MISSION_TYPE_MISSION, MAV_TYPE_GCS, Mission,
-    mission_result_name, MissionItem)
+    MAV_CMD_MISSION_START, MAV_MISSION_ACCEPTED, MAV_MISSION_ERROR,
+    MAV_MISSION_INVALID_SEQUENCE, MAV_MISSION_NO_SPACE, MAV_MISSION_OPERATION_CANCELLED,
+    MAV_MISSION_TYPE_MISSION, MAV_TYPE_GCS, Mission, mission_result_name, MissionItem)
 from agwo_planner.mavlink.vehicle import RTL_ALTITUDE_PARAMS, VehicleState
 
 # MAVLink 2 framing (mission_type, extensions) must be chosen before pymavlink loads.
@@ -72,6 +72,15 @@ DEFAULT_DOWNLOAD_ITEM_TIMEOUT_S = 0.25
 DEFAULT_RETRIES = 5
 DEFAULT_ATTEMPTS = 3
 DEFAULT_HEARTBEAT_TIMEOUT_S = 10.0
+#: How long NO_SPACE / ERROR answers to MISSION_COUNT are retried from the start of an
+#: upload (a booting ArduPilot refuses for about 1.8 s, ros_mavlink.md 4.3), and the
+#: backoff between those retries (doubling from the first to the second value).
+DEFAULT_BOOT_RETRY_S = 5.0
+BOOT_BACKOFF_S = 0.25
+BOOT_BACKOFF_MAX_S = 1.0
+#: Largest MISSION_COUNT a download accepts by default (ArduPilot boards hold a few
+#: hundred items; the count field allows 65535).
+DEFAULT_MAX_DOWNLOAD_ITEMS = 1000
 HEARTBEAT_PERIOD_S = 1.0
 #: Altitude tolerance of the read-back comparison (m): ArduPilot stores whole
 #: centimetres, truncated (up to 1 cm low), and both ends round to float32 (up to half a
@@ -97,6 +106,7 @@ MAV_RESULT_NAMES = {0: 'MAV_RESULT_ACCEPTED', 1: 'MAV_RESULT_TEMPORARILY_REJECTE
 MAV_RESULT_ACCEPTED = 0
 MAV_RESULT_UNSUPPORTED = 3
 MAV_RESULT_IN_PROGRESS = 5
+BOOT_REFUSALS = frozenset({MAV_MISSION_NO_SPACE, MAV_MISSION_ERROR})
 AUTOPILOT_NAMES = {0: 'generic', MAV_AUTOPILOT_ARDUPILOTMEGA: 'ArduPilot',
                    MAV_AUTOPILOT_PX4: 'PX4'}
 
@@ -113,18 +123,24 @@ class MissionUploadError(RuntimeError):
     result : int or None
         The MAV_MISSION_RESULT (or MAV_RESULT for commands) received, if any.
     result_name : str
-        Its name, or ``'TIMEOUT'``, ``'CANCELLED'``, ``'MISMATCH'``, ``'WRONG_AUTOPILOT'``.
+        Its name, or ``'TIMEOUT'``, ``'CANCELLED'``, ``'MISMATCH'``, ``'WRONG_AUTOPILOT'``,
+        ``'TOO_MANY_ITEMS'``, ``'BAD_ITEM'``.
     seq : int or None
         The item the failure relates to (last item sent, or the one waited for).
+    deadline_s : float or None
+        The phase deadline that ran out (:func:`transfer_deadline_s`), if that was
+        the cause.
 
     """
 
-    def __init__(self, message, *, phase, result=None, result_name='', seq=None):
+    def __init__(self, message, *, phase, result=None, result_name='', seq=None,
+                 deadline_s=None):
         super().__init__(message)
         self.phase = phase
         self.result = result
         self.result_name = result_name
         self.seq = seq
+        self.deadline_s = deadline_s
 
 
 class MissionTimeoutError(MissionUploadError):
@@ -137,6 +153,10 @@ class MissionRejectedError(MissionUploadError):
 
 class MissionCancelledError(MissionUploadError):
     """The caller's cancel event was set."""
+
+
+class MissionProtocolError(MissionUploadError):
+    """The vehicle sent something the protocol does not allow (a huge count, a bad item)."""
 
 
 class MissionVerifyError(MissionUploadError):
@@ -237,6 +257,11 @@ class TransferStats:
         Legacy ``MISSION_REQUEST`` messages answered (as MISSION_ITEM_INT).
     ignored : int
         Messages ignored (wrong mission type, out-of-range seq, stale ACK).
+    boot_refusals : int
+        NO_SPACE / ERROR answers to MISSION_COUNT retried as a boot window.
+    boot_wait_s : float
+        Time from the start of the upload to the vehicle's first request, when it
+        refused during its boot window (else 0).
 
     """
 
@@ -249,6 +274,8 @@ class TransferStats:
     nacks: int = 0
     legacy_requests: int = 0
     ignored: int = 0
+    boot_refusals: int = 0
+    boot_wait_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -394,6 +421,12 @@ def _check_timing(timeout_s, item_timeout_s, retries, attempts=1):
     for name, value, lo in (('retries', retries, 0), ('attempts', attempts, 1)):
         if isinstance(value, bool) or not isinstance(value, int) or value < lo:
             raise ValueError(f'{name} must be an integer >= {lo}, got {value!r}')
+
+
+def _check_seconds(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0 \
+            or not math.isfinite(value):
+        raise ValueError(f'{name} must be a finite number of seconds >= 0, got {value!r}')
 
 
 def wait_heartbeat(conn, *, target_system=None, target_component=AUTOPILOT_COMPONENT_ID,
@@ -659,12 +692,98 @@ def _describe(item):
     return f'command {item.command}, frame {item.frame}'
 
 
+def transfer_deadline_s(count, *, timeout_s, item_timeout_s, retries, attempts):
+    """
+    Return the overall deadline of an upload or a download of ``count`` items.
+
+    ``attempts * ((retries + 1) * (timeout_s + item_timeout_s) + 2 * count *
+    item_timeout_s)``: per attempt, the opening message (MISSION_COUNT or
+    MISSION_REQUEST_LIST) with all its retries, the closing wait (the final ACK, the
+    last item) with all its retries, and two item timeouts per item, i.e. room for one
+    lost message per item on average; a transfer that has not ended by then is not
+    making progress, whatever the peer keeps sending.  An upload that met the
+    vehicle's boot window gets ``boot_retry_s`` on top (see :func:`send_mission`).
+
+    Parameters
+    ----------
+    count : int
+        Items in the transfer.
+    timeout_s : float
+        Wait for the answer to the opening message.
+    item_timeout_s : float
+        Wait per item.
+    retries : int
+        Re-sends per message.
+    attempts : int
+        Whole transfers.
+
+    Returns
+    -------
+    float
+        Seconds.
+
+    """
+    per_attempt = (retries + 1) * (timeout_s + item_timeout_s) + 2 * count * item_timeout_s
+    return attempts * per_attempt
+
+
+class _Budget:
+    """The overall deadline of one phase; raises MissionTimeoutError once it is spent."""
+
+    def __init__(self, phase, count, *, timeout_s, item_timeout_s, retries, attempts):
+        self.phase = phase
+        self.t0 = time.monotonic()
+        self.timing = {'timeout_s': timeout_s, 'item_timeout_s': item_timeout_s,
+                       'retries': retries, 'attempts': attempts}
+        self.extra_s = 0.0
+        self.set_count(count)
+
+    def set_count(self, count):
+        self.count = count
+        self.limit_s = transfer_deadline_s(count, **self.timing)
+
+    @property
+    def end(self):
+        return self.t0 + self.limit_s + self.extra_s
+
+    def clip(self, deadline):
+        """Return the earlier of ``deadline`` and the phase's end."""
+        return min(deadline, self.end)
+
+    def check(self, seq=None):
+        """Raise MissionTimeoutError once the phase deadline has passed."""
+        if time.monotonic() < self.end:
+            return
+        t = self.timing
+        boot = f', plus {self.extra_s:g} s boot window' if self.extra_s else ''
+        raise MissionTimeoutError(
+            f'{self.phase} did not complete within {self.limit_s + self.extra_s:g} s '
+            f'({self.count} items, timeout {t["timeout_s"]:g} s, item timeout '
+            f'{t["item_timeout_s"]:g} s, {t["retries"]} retries, {t["attempts"]} attempts'
+            f'{boot})', phase=self.phase, result_name='TIMEOUT', seq=seq,
+            deadline_s=self.limit_s + self.extra_s)
+
+
 def send_mission(conn, items, *, target, mission_type=MAV_MISSION_TYPE_MISSION,
                  timeout_s=DEFAULT_TIMEOUT_S, item_timeout_s=DEFAULT_ITEM_TIMEOUT_S,
-                 retries=DEFAULT_RETRIES, attempts=DEFAULT_ATTEMPTS, progress=None,
-                 cancel_event=None):
+                 retries=DEFAULT_RETRIES, attempts=DEFAULT_ATTEMPTS,
+                 boot_retry_s=DEFAULT_BOOT_RETRY_S, progress=None, cancel_event=None):
     """
     Upload items with MISSION_COUNT / MISSION_REQUEST(_INT) / MISSION_ITEM_INT / MISSION_ACK.
+
+    Boot window: an autopilot that has just started answers MISSION_COUNT with
+    ``MAV_MISSION_NO_SPACE`` (ArduPilot SITL: for about 0.9 s after its first
+    heartbeat, then no answer until about 1.8 s) while its mission store is not ready.
+    A NO_SPACE or ERROR in answer to MISSION_COUNT within ``boot_retry_s`` of the start
+    of the upload is therefore retried with backoff (0.25 s doubling to 1 s), and
+    unanswered MISSION_COUNTs in between do not use up ``retries``; after
+    ``boot_retry_s`` the refusal is final.  Any other refusal (DENIED ...) is final at
+    once.
+
+    Deadline: the whole upload, restarts included, ends within
+    :func:`transfer_deadline_s` (plus ``boot_retry_s`` when the vehicle refused
+    during its boot window), with a :class:`MissionTimeoutError` saying so, however
+    the vehicle behaves (re-requesting one item for ever, say).
 
     Parameters
     ----------
@@ -684,27 +803,31 @@ def send_mission(conn, items, *, target, mission_type=MAV_MISSION_TYPE_MISSION,
         Re-sends per message before giving up on an attempt.
     attempts : int
         Whole transfers (a new MISSION_COUNT) tried when one times out.
+    boot_retry_s : float
+        How long NO_SPACE / ERROR answers to MISSION_COUNT are retried (0: never).
     progress : callable, optional
-        Called with a :class:`Progress` after every item.
+        Called with a :class:`Progress` after every item and every boot retry.
     cancel_event : threading.Event, optional
         Set it to cancel (the vehicle gets MAV_MISSION_OPERATION_CANCELLED).
 
     Returns
     -------
     TransferStats
-        Counters of the accepted upload.
+        Counters of the accepted upload (``boot_refusals``, ``boot_wait_s``).
 
     Raises
     ------
     MissionRejectedError
-        On an ACK other than ACCEPTED or INVALID_SEQUENCE.
+        On an ACK other than ACCEPTED or INVALID_SEQUENCE (or a boot refusal that
+        outlasted ``boot_retry_s``).
     MissionTimeoutError
-        When every attempt timed out.
+        When every attempt timed out, or the deadline passed.
     MissionCancelledError
         If ``cancel_event`` was set.
 
     """
     _check_timing(timeout_s, item_timeout_s, retries, attempts)
+    _check_seconds('boot_retry_s', boot_retry_s)
     items = list(items)
     for i, it in enumerate(items):
         if not isinstance(it, MissionItem):
@@ -715,14 +838,17 @@ def send_mission(conn, items, *, target, mission_type=MAV_MISSION_TYPE_MISSION,
     count = len(items)
     link = _Link(conn, target, cancel_event)
     stats = TransferStats(count=count)
-    t0 = time.monotonic()
+    budget = _Budget('upload', count, timeout_s=timeout_s, item_timeout_s=item_timeout_s,
+                     retries=retries, attempts=attempts)
+    boot = {'t0': budget.t0, 'limit_s': float(boot_retry_s), 'last': None}
     sent_ever = set()
     try:
         for attempt in range(1, attempts + 1):
             result = _upload_attempt(link, items, stats, mission_type, timeout_s,
-                                     item_timeout_s, retries, progress, sent_ever)
+                                     item_timeout_s, retries, progress, sent_ever, budget,
+                                     boot)
             if result is None:
-                stats.duration_s = time.monotonic() - t0
+                stats.duration_s = time.monotonic() - budget.t0
                 return stats
             if attempt < attempts:
                 stats.restarts += 1
@@ -735,11 +861,37 @@ def send_mission(conn, items, *, target, mission_type=MAV_MISSION_TYPE_MISSION,
         raise MissionCancelledError('upload cancelled; the vehicle was sent '
                                     'MAV_MISSION_OPERATION_CANCELLED', phase='upload',
                                     result_name='CANCELLED') from None
+    except MissionTimeoutError as exc:
+        if exc.deadline_s is not None:              # the phase deadline: stop the vehicle
+            _cancel_on_vehicle(link, mission_type)
+        raise
     raise AssertionError('unreachable')
 
 
+def _boot_refusal(code, count, stats, boot, budget, progress):
+    """
+    Handle a NO_SPACE / ERROR answer to MISSION_COUNT; return the backoff or None if final.
+
+    Within ``boot['limit_s']`` of the upload's start the vehicle may still be booting:
+    the caller waits the returned backoff and sends MISSION_COUNT again.
+    """
+    now = time.monotonic()
+    waited = now - boot['t0']
+    if code not in BOOT_REFUSALS or waited >= boot['limit_s']:
+        return None
+    stats.boot_refusals += 1
+    boot['last'] = now
+    budget.extra_s = boot['limit_s']
+    backoff = min(BOOT_BACKOFF_S * 2 ** (stats.boot_refusals - 1), BOOT_BACKOFF_MAX_S,
+                  max(boot['limit_s'] - waited, _POLL_S))
+    _progress(progress, phase='upload', done=0, total=count, retries=stats.retries,
+              message=f'vehicle not ready ({mission_result_name(code)} {waited:.2f} s into '
+                      f'the upload); MISSION_COUNT again in {backoff:.2f} s')
+    return backoff
+
+
 def _upload_attempt(link, items, stats, mission_type, timeout_s, item_timeout_s, retries,
-                    progress, sent_ever):
+                    progress, sent_ever, budget, boot):
     """
     Run one transfer; return None when accepted, a MissionTimeoutError when timed out.
 
@@ -754,18 +906,32 @@ def _upload_attempt(link, items, stats, mission_type, timeout_s, item_timeout_s,
     sent = set()
     last = None                     # seq of the item sent last
     waits = 0                       # consecutive timeouts since the last sign of progress
+    backoff_end = None              # boot window: when to send MISSION_COUNT again
 
     def send_count():
         mav.mission_count_send(target_system=link.target.system,
                                target_component=link.target.component, count=count,
                                mission_type=mission_type)
 
+    def booting():
+        return boot['last'] is not None and last is None \
+            and time.monotonic() - boot['t0'] < boot['limit_s']
+
     send_count()
     deadline = time.monotonic() + timeout_s
     while True:
-        msg = link.recv(deadline)
+        budget.check(seq=0 if last is None else min(last + 1, count - 1))
+        msg = link.recv(budget.clip(deadline if backoff_end is None else backoff_end))
         if msg is None:
-            waits += 1
+            budget.check(seq=0 if last is None else min(last + 1, count - 1))
+            if backoff_end is not None and time.monotonic() >= backoff_end:
+                backoff_end = None          # a boot retry, not a timeout
+                stats.retries += 1
+                send_count()
+                deadline = time.monotonic() + timeout_s
+                continue
+            if not booting():
+                waits += 1
             if waits > retries:
                 if last is None:
                     return MissionTimeoutError(
@@ -797,6 +963,9 @@ def _upload_attempt(link, items, stats, mission_type, timeout_s, item_timeout_s,
             if getattr(msg, 'mission_type', 0) != mission_type or not 0 <= seq < count:
                 stats.ignored += 1
                 continue
+            if last is None and boot['last'] is not None and not stats.boot_wait_s:
+                stats.boot_wait_s = time.monotonic() - boot['t0']
+            backoff_end = None
             if kind == 'MISSION_REQUEST':
                 stats.legacy_requests += 1
             if seq in sent:
@@ -824,7 +993,18 @@ def _upload_attempt(link, items, stats, mission_type, timeout_s, item_timeout_s,
                 continue
             name = mission_result_name(code)
             if last is None:
+                if backoff_end is not None:
+                    stats.ignored += 1      # a second answer to the same MISSION_COUNT
+                    continue
+                backoff = _boot_refusal(code, count, stats, boot, budget, progress)
+                if backoff is not None:
+                    backoff_end = time.monotonic() + backoff
+                    continue
                 where = f'in answer to MISSION_COUNT ({count} items)'
+                if stats.boot_refusals:
+                    where += (f'; it kept refusing for {time.monotonic() - boot["t0"]:.1f} s '
+                              f'({stats.boot_refusals + 1} answers; boot_retry_s '
+                              f'{boot["limit_s"]:g})')
             else:
                 where = f'after item seq {last} ({_describe(items[last])})'
             raise MissionRejectedError(f'vehicle rejected the mission with {name} {where}',
@@ -836,8 +1016,8 @@ def _upload_attempt(link, items, stats, mission_type, timeout_s, item_timeout_s,
 
 def download_mission(conn, *, target, mission_type=MAV_MISSION_TYPE_MISSION,
                      timeout_s=DEFAULT_TIMEOUT_S, item_timeout_s=DEFAULT_DOWNLOAD_ITEM_TIMEOUT_S,
-                     retries=DEFAULT_RETRIES, attempts=DEFAULT_ATTEMPTS, progress=None,
-                     cancel_event=None):
+                     retries=DEFAULT_RETRIES, attempts=DEFAULT_ATTEMPTS,
+                     max_count=DEFAULT_MAX_DOWNLOAD_ITEMS, progress=None, cancel_event=None):
     """
     Download the vehicle's mission (MISSION_REQUEST_LIST / COUNT / REQUEST_INT / ITEM_INT).
 
@@ -845,7 +1025,10 @@ def download_mission(conn, *, target, mission_type=MAV_MISSION_TYPE_MISSION,
     devguide's 250 ms for items).  A vehicle may abandon its side when requests come
     slower than its own timeout (MAVSDK's server gives up after its 0.5 s timeout and
     retries), so when an item stays unanswered the download restarts from
-    MISSION_REQUEST_LIST, up to ``attempts`` times.
+    MISSION_REQUEST_LIST, up to ``attempts`` times.  The whole download ends within
+    :func:`transfer_deadline_s` of the count the vehicle reported; a count above
+    ``max_count`` and an item that is not a valid MissionItem end it at once
+    (:class:`MissionProtocolError`).  Every error names the phase and the seq.
 
     Parameters
     ----------
@@ -863,6 +1046,8 @@ def download_mission(conn, *, target, mission_type=MAV_MISSION_TYPE_MISSION,
         Re-sends per message.
     attempts : int
         Whole downloads tried.
+    max_count : int
+        Largest MISSION_COUNT accepted (default :data:`DEFAULT_MAX_DOWNLOAD_ITEMS`).
     progress : callable, optional
         Called with a :class:`Progress` after every item.
     cancel_event : threading.Event, optional
@@ -878,19 +1063,24 @@ def download_mission(conn, *, target, mission_type=MAV_MISSION_TYPE_MISSION,
     MissionRejectedError
         If the vehicle answers with an error ACK.
     MissionTimeoutError
-        If it stops answering.
+        If it stops answering, or the deadline passed.
+    MissionProtocolError
+        If the count is above ``max_count`` or an item is invalid.
     MissionCancelledError
         If ``cancel_event`` is set.
 
     """
     _check_timing(timeout_s, item_timeout_s, retries, attempts)
+    if isinstance(max_count, bool) or not isinstance(max_count, int) or max_count < 0:
+        raise ValueError(f'max_count must be an integer >= 0, got {max_count!r}')
     link = _Link(conn, target, cancel_event)
     stats = TransferStats()
-    t0 = time.monotonic()
+    budget = _Budget('download', 0, timeout_s=timeout_s, item_timeout_s=item_timeout_s,
+                     retries=retries, attempts=attempts)
     try:
         for attempt in range(1, attempts + 1):
             outcome = _download_attempt(link, stats, mission_type, timeout_s, item_timeout_s,
-                                        retries, progress)
+                                        retries, progress, budget, max_count)
             if not isinstance(outcome, MissionTimeoutError):
                 break
             if attempt == attempts:
@@ -903,7 +1093,10 @@ def download_mission(conn, *, target, mission_type=MAV_MISSION_TYPE_MISSION,
         _cancel_on_vehicle(link, mission_type)
         raise MissionCancelledError('download cancelled', phase='download',
                                     result_name='CANCELLED') from None
-    stats.duration_s = time.monotonic() - t0
+    except (MissionProtocolError, MissionTimeoutError):
+        _cancel_on_vehicle(link, mission_type)
+        raise
+    stats.duration_s = time.monotonic() - budget.t0
     return outcome, stats
 
 
@@ -917,8 +1110,21 @@ def _fail_on_ack(msg, seq, mission_type):
                                    seq=seq)
 
 
+def _downloaded_item(msg, seq):
+    """Return the MissionItem of a MISSION_ITEM_INT, or raise MissionProtocolError."""
+    try:
+        return MissionItem.from_fields(
+            msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue, msg.param1,
+            msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z,
+            getattr(msg, 'mission_type', 0))
+    except ValueError as exc:
+        raise MissionProtocolError(f'download: the vehicle sent an invalid item seq {seq}: '
+                                   f'{exc}', phase='download', result_name='BAD_ITEM',
+                                   seq=seq) from None
+
+
 def _download_attempt(link, stats, mission_type, timeout_s, item_timeout_s, retries,
-                      progress):
+                      progress, budget, max_count):
     """Run one download; return the items, or a MissionTimeoutError."""
     mav = link.conn.mav
     tgt = {'target_system': link.target.system, 'target_component': link.target.component}
@@ -930,8 +1136,11 @@ def _download_attempt(link, stats, mission_type, timeout_s, item_timeout_s, retr
         mav.mission_request_list_send(mission_type=mission_type, **tgt)
         deadline = time.monotonic() + timeout_s
         while count is None:
-            msg = link.recv(deadline)
+            budget.check()
+            msg = link.recv(budget.clip(deadline))
             if msg is None:
+                if time.monotonic() < deadline:
+                    continue
                 break
             try:
                 _fail_on_ack(msg, None, mission_type)
@@ -950,10 +1159,16 @@ def _download_attempt(link, stats, mission_type, timeout_s, item_timeout_s, retr
     if count is None and refusal is not None:
         raise refusal
     if count is None:
-        return MissionTimeoutError(f'no MISSION_COUNT after {retries + 1} '
+        return MissionTimeoutError(f'download: no MISSION_COUNT after {retries + 1} '
                                    f'MISSION_REQUEST_LIST, {timeout_s:g} s apart',
                                    phase='download', result_name='TIMEOUT')
+    if count > max_count:
+        raise MissionProtocolError(f'download: the vehicle reports {count} items, more than '
+                                   f'the {max_count} accepted', phase='download',
+                                   result_name='TOO_MANY_ITEMS')
     stats.count = count
+    if count > budget.count:
+        budget.set_count(count)
     items = []
     for seq in range(count):
         item = None
@@ -963,23 +1178,23 @@ def _download_attempt(link, stats, mission_type, timeout_s, item_timeout_s, retr
             mav.mission_request_int_send(seq=seq, mission_type=mission_type, **tgt)
             deadline = time.monotonic() + item_timeout_s
             while item is None:
-                msg = link.recv(deadline)
+                budget.check(seq=seq)
+                msg = link.recv(budget.clip(deadline))
                 if msg is None:
+                    if time.monotonic() < deadline:
+                        continue
                     break
                 _fail_on_ack(msg, seq, mission_type)
                 kind = msg.get_type()
                 if kind == 'MISSION_ITEM_INT' and int(msg.seq) == seq \
                         and getattr(msg, 'mission_type', 0) == mission_type:
-                    item = MissionItem.from_fields(
-                        msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue,
-                        msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z,
-                        getattr(msg, 'mission_type', 0))
+                    item = _downloaded_item(msg, seq)
                 elif kind in ('MISSION_ITEM_INT', 'MISSION_ITEM'):
                     stats.ignored += 1          # out of sequence, or the float legacy item
             if item is not None:
                 break
         if item is None:
-            return MissionTimeoutError(f'no MISSION_ITEM_INT for seq {seq} after '
+            return MissionTimeoutError(f'download: no MISSION_ITEM_INT for seq {seq} after '
                                        f'{retries + 1} requests ({seq}/{count} received)',
                                        phase='download', result_name='TIMEOUT', seq=seq)
         items.append(item)
@@ -1203,7 +1418,8 @@ def upload_mission(conn, mission, *, target=None, autopilot=None, clear=False, v
                    download_item_timeout_s=DEFAULT_DOWNLOAD_ITEM_TIMEOUT_S,
                    retries=DEFAULT_RETRIES, attempts=DEFAULT_ATTEMPTS,
                    heartbeat_timeout_s=DEFAULT_HEARTBEAT_TIMEOUT_S,
-                   target_system=None, target_component=AUTOPILOT_COMPONENT_ID,
+                   boot_retry_s=DEFAULT_BOOT_RETRY_S, target_system=None,
+                   target_component=AUTOPILOT_COMPONENT_ID,
                    progress: Optional[Callable[[Progress], None]] = None,
                    cancel_event: Optional[threading.Event] = None):
     """
@@ -1211,7 +1427,10 @@ def upload_mission(conn, mission, *, target=None, autopilot=None, clear=False, v
 
     Blocking; run it in a worker thread and cancel through ``cancel_event``.  It
     returns only after ``MISSION_ACK`` ``MAV_MISSION_ACCEPTED`` (and a matching
-    download, with ``verify``); every other outcome raises.
+    download, with ``verify``); every other outcome raises.  The upload and the
+    download each end within :func:`transfer_deadline_s` (the upload plus
+    ``boot_retry_s`` when the vehicle was still booting); the download accepts at
+    most as many items as were uploaded.
 
     Parameters
     ----------
@@ -1245,6 +1464,9 @@ def upload_mission(conn, mission, *, target=None, autopilot=None, clear=False, v
         Whole transfers (upload, download) tried when one times out.
     heartbeat_timeout_s : float
         How long to wait for the heartbeat.
+    boot_retry_s : float
+        How long a NO_SPACE / ERROR answer to MISSION_COUNT is retried as the
+        vehicle's boot window (see :func:`send_mission`; 0 disables).
     target_system : int, optional
         Autopilot system id to wait for (default the first heard).
     target_component : int or None
@@ -1270,6 +1492,7 @@ def upload_mission(conn, mission, *, target=None, autopilot=None, clear=False, v
     t0 = time.monotonic()
     _check_timing(timeout_s, item_timeout_s, retries, attempts)
     _check_timing(timeout_s, download_item_timeout_s, retries, attempts)
+    _check_seconds('boot_retry_s', boot_retry_s)
     if isinstance(mission, Mission):
         items = list(mission.items)
         autopilot = autopilot or mission.autopilot
@@ -1302,13 +1525,16 @@ def upload_mission(conn, mission, *, target=None, autopilot=None, clear=False, v
     _progress(progress, phase='upload', done=0, total=len(items), message='MISSION_COUNT')
     up = send_mission(conn, items, target=target, timeout_s=timeout_s,
                       item_timeout_s=item_timeout_s, retries=retries, attempts=attempts,
-                      progress=progress, cancel_event=cancel_event)
+                      boot_retry_s=boot_retry_s, progress=progress, cancel_event=cancel_event)
+    if up.boot_refusals:
+        notes.append(f'the vehicle was still booting: MISSION_COUNT refused {up.boot_refusals} '
+                     f'times, items requested after {up.boot_wait_s:.2f} s')
     down = downloaded = comparison = None
     if verify:
         downloaded, down = download_mission(conn, target=target, timeout_s=timeout_s,
                                             item_timeout_s=download_item_timeout_s,
                                             retries=retries, attempts=attempts,
-                                            progress=progress,
+                                            max_count=len(items), progress=progress,
                                             cancel_event=cancel_event)
         comparison = compare_missions(items, downloaded, home_at_seq0=home_at_seq0,
                                       alt_tolerance_m=ALT_TOLERANCE_M)
