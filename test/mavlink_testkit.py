@@ -89,10 +89,18 @@ class MavsdkAutopilot:
     timeout_s : float, optional
         MAVSDK's transfer timeout (its re-request period, 0.5 s by default), set through
         the C API's ``mavsdk_set_timeout_s``, which the Python binding does not wrap.
+    home : tuple, optional
+        ``(lat_e7, lon_e7, alt_m)`` published with ``TelemetryServer.publish_home``;
+        MAVSDK then answers MAV_CMD_REQUEST_MESSAGE(HOME_POSITION) with it.  MAVSDK
+        4.1 scales the altitude by 1e-3 instead of 1e3 (HOME_POSITION carries mm), so
+        it is published multiplied by 1e6 to arrive right.
+    params : dict, optional
+        Parameters served by ``ParamServer`` (``int`` values as INT32, which MAVSDK
+        sends bytewise like PX4; ``float`` values as REAL32).
 
     """
 
-    def __init__(self, timeout_s=None):
+    def __init__(self, timeout_s=None, home=None, params=None):
         from mavsdk import ComponentType, Configuration, log_subscribe, Mavsdk
         from mavsdk.plugins.mission_raw_server import MissionRawServer
 
@@ -113,6 +121,21 @@ class MavsdkAutopilot:
         self._event = threading.Event()
         self.server.subscribe_incoming_mission(self._on_mission)
         self.server.subscribe_clear_all(lambda clear_type, _ud: self.clears.append(clear_type))
+        self.telemetry = self.params = None
+        if params:
+            from mavsdk.plugins.param_server import ParamServer
+
+            self.params = ParamServer(self.mavsdk.server_component())
+            for name, value in params.items():
+                provide = self.params.provide_param_int if isinstance(value, int) \
+                    else self.params.provide_param_float
+                provide(name, value)
+        if home is not None:
+            from mavsdk.plugins.telemetry_server import Position, TelemetryServer
+
+            self.telemetry = TelemetryServer(self.mavsdk.server_component())
+            lat, lon, alt = home
+            self.telemetry.publish_home(Position(lat * 1e-7, lon * 1e-7, alt * 1e6, 0.0))
 
     def _on_log(self, level, message, file, line):
         self.log.append(message)
@@ -232,7 +255,8 @@ class FakeAutopilot(threading.Thread):
     upload_timeout_s : float
         Give up a transfer (ACK OPERATION_CANCELLED) after this long without an item.
     start_result : int
-        COMMAND_ACK result for MAV_CMD_MISSION_START.
+        COMMAND_ACK result for MAV_CMD_MISSION_START; 5 (MAV_RESULT_IN_PROGRESS) is
+        then repeated with every heartbeat, for ever.
     autopilot : int
         MAV_AUTOPILOT of the heartbeat.
     decoys : bool
@@ -313,6 +337,7 @@ class FakeAutopilot(threading.Thread):
         self.started = False
         self._rx = None            # receiving state: dict or None
         self._rx_garbage = False   # upload_garbage: answering a MISSION_COUNT with junk
+        self.started_in_progress = False
 
     # -- sending ------------------------------------------------------------------------
     def _lost(self):
@@ -331,6 +356,9 @@ class FakeAutopilot(threading.Thread):
             self.first_heartbeat = time.monotonic()
         if self.stream_home:
             self._send_home()
+        if self.started_in_progress:
+            self._send('command_ack', command=MAV_CMD_MISSION_START, result=5,
+                       target_system=255, target_component=190)
         if self.upload_garbage and self._rx_garbage:
             self._garbage_burst()
         if self.decoys:
@@ -547,6 +575,7 @@ class FakeAutopilot(threading.Thread):
         elif msg.command == MAV_CMD_MISSION_START:
             result = self.start_result
             self.started = result == 0
+            self.started_in_progress = result == 5
         else:
             result = 3
         self._send('command_ack', command=msg.command, result=result, target_system=255,

@@ -187,3 +187,13 @@ def test_wrong_or_garbled_download_answers_time_out_naming_the_seq(link, fault):
 def test_bad_boot_retry_argument():
     with pytest.raises(ValueError, match='boot_retry_s must be a finite number'):
         uploader.upload_mission(None, _items(), autopilot='px4', boot_retry_s=-1)
+
+
+def test_command_answered_in_progress_for_ever_ends(link):
+    with FakeAutopilot(start_result=5) as peer:
+        with pytest.raises(uploader.MissionTimeoutError) as info:
+            uploader.upload_mission(link(peer), _items(), autopilot='ardupilot', start=True,
+                                    verify=False, **dict(TIGHT, timeout_s=0.3))
+    assert info.value.phase == 'start'
+    assert 'no COMMAND_ACK for MAV_CMD_MISSION_START' in str(info.value)
+    assert peer.uploads == 1 and not peer.started

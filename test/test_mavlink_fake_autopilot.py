@@ -7,9 +7,10 @@ import time
 
 from agwo_planner.mavlink import build_mission
 from agwo_planner.mavlink import uploader
-from agwo_planner.mavlink.items import (MAV_MISSION_DENIED, MAV_MISSION_ERROR,
-                                        MAV_MISSION_INVALID_SEQUENCE, MAV_MISSION_NO_SPACE,
-                                        MAV_MISSION_OPERATION_CANCELLED)
+from agwo_planner.mavlink.items import (compare_missions, MAV_MISSION_DENIED,
+                                        MAV_MISSION_ERROR, MAV_MISSION_INVALID_SEQUENCE,
+                                        MAV_MISSION_NO_SPACE, MAV_MISSION_OPERATION_CANCELLED,
+                                        MissionItem)
 from mavlink_testkit import (clearance_verifier, detour_path, FakeAutopilot, ORIGIN,
                              PX4_FRAMES)
 import pytest
@@ -207,3 +208,18 @@ def test_twenty_percent_loss_against_the_ardupilot_like_peer(link, seed):
     print(f'\nseed {seed}: upload {u.duration_s:.2f} s, {u.retries} re-sends, {u.timeouts} '
           f'timeouts, {u.restarts} restarts, {u.duplicate_requests} duplicate requests, '
           f'{u.nacks} NACKs; download {result.download.retries} re-sends')
+
+
+def test_truncated_centimetres_above_1024_m_still_compare_equal(link):
+    """Compare truncated cm equal: above 1024 m float32 adds up to 0.1 mm to the 1 cm."""
+    lat, lon = -353632620, 1491652370
+    items = [MissionItem(seq=i, frame=5, command=16, lat_e7=lat + 1000 * i, lon_e7=lon,
+                         alt_m=alt) for i, alt in enumerate([0.0, 1024.08, 1024.2, 2500.37])]
+    with FakeAutopilot(ardupilot=True) as peer:
+        result = uploader.upload_mission(link(peer), items, autopilot='ardupilot', **FAST)
+    down = result.downloaded
+    errors = [a.alt_m - b.alt_m for a, b in zip(items[1:], down[1:])]
+    assert all(0 <= e < uploader.ALT_TOLERANCE_M for e in errors), errors
+    assert max(errors) > 0.01                 # beyond items.compare_missions' 1 cm default
+    assert not compare_missions(items, down, home_at_seq0=True).ok
+    assert result.comparison.ok

@@ -146,3 +146,20 @@ def test_twenty_percent_loss_both_ways_succeeds_within_retries(client):
     for row in stats:
         print(f'{row[0]}: {row[1]:.2f} s, {row[2]}/{row[3]}/{row[4]}/{row[5]}, '
               f'{row[6]}/{row[7]}, {row[8]}')
+
+
+def test_vehicle_state_from_mavsdk_telemetry_and_param_servers(client):
+    """Read HOME_POSITION (MAV_CMD_REQUEST_MESSAGE) and bytewise INT32 params from MAVSDK."""
+    home = (-353632620, 1491652370, 584.25)
+    with MavsdkAutopilot(home=home, params={'RTL_ALT': 2500, 'RTL_RETURN_ALT': 45.5}) as ap:
+        conn = client(ap.port)
+        target = uploader.wait_heartbeat(conn, timeout_s=5.0)
+        states = {flavour: uploader.read_vehicle_state(conn, target=target, autopilot=flavour,
+                                                       timeout_s=0.5, retries=1)
+                  for flavour in ('ardupilot', 'px4')}
+    for state in states.values():
+        assert (round(state.home.lat * 1e7), round(state.home.lon * 1e7)) == home[:2]
+        assert state.home.alt == pytest.approx(584.25, abs=1e-3)
+    # an INT32 sent bytewise is recognised even when an ArduPilot cast was expected
+    assert (states['ardupilot'].rtl_param, states['ardupilot'].rtl_alt_m) == ('RTL_ALT', 25.0)
+    assert states['px4'].rtl_alt_m == 45.5

@@ -11,7 +11,12 @@ in any link.  The client follows the devguide's mission protocol
 (``ros_mavlink.md`` section 3):
 
 * wait for the autopilot's HEARTBEAT (a GCS or a camera on the link is ignored);
-* optionally ``MISSION_CLEAR_ALL``; then ``MISSION_COUNT``, resent on timeout;
+* :func:`read_vehicle_state` (called by the caller, before the whole-flight check):
+  HOME_POSITION, GLOBAL_POSITION_INT and the return-altitude parameter;
+* optionally ``MISSION_CLEAR_ALL``; then ``MISSION_COUNT``, resent on timeout; a
+  ``MAV_MISSION_NO_SPACE`` or ``ERROR`` answer within ``boot_retry_s`` (5 s) of the
+  start is the vehicle's boot window (ArduPilot refuses for about 1.8 s after its
+  first heartbeat) and is retried with backoff;
 * answer every ``MISSION_REQUEST_INT`` *and* legacy ``MISSION_REQUEST`` (ArduPilot)
   with ``MISSION_ITEM_INT`` for the requested seq, re-sending on duplicate requests
   and never advancing on its own; requests for another mission type or an
@@ -25,7 +30,12 @@ in any link.  The client follows the devguide's mission protocol
   :class:`MissionCancelledError`; all are :class:`MissionUploadError`, naming the
   result and the item seq;
 * then the mission is downloaded back and compared item by item (on ArduPilot seq 0
-  is the vehicle's home and is compared leniently).
+  is the vehicle's home and is compared leniently; altitudes within 12 mm, since
+  ArduPilot truncates to whole centimetres);
+* every phase has an overall deadline (:func:`transfer_deadline_s` for upload and
+  download, ``(retries + 1) * timeout`` for commands and the state read), so no peer,
+  however it behaves, keeps the client busy for ever; a download accepts at most
+  ``max_count`` items and rejects an invalid item (:class:`MissionProtocolError`).
 
 Timeouts (devguide): 1.5 s per request, 5 retries.  During an upload the vehicle
 drives the transfer and re-requests what it misses, so items are only ever sent in
@@ -510,10 +520,17 @@ def _flavour(autopilot, target):
 
 
 def _param_value(msg, flavour):
-    """Return a PARAM_VALUE's number; PX4 sends integer parameters bytewise in the float."""
+    """
+    Return a PARAM_VALUE's number, decoding integer parameters sent bytewise.
+
+    ArduPilot casts an integer parameter to the float; PX4 (and MAVSDK's parameter
+    server) copy its bytes into the float instead.  A cast is always a whole number,
+    while the bytes of an integer below 2**23 read as a tiny non-whole float, so a
+    non-whole value of an integer type is decoded bytewise whatever the flavour.
+    """
     value = float(msg.param_value)
     fmt = _BYTEWISE_FORMATS.get(int(msg.param_type))
-    if flavour is Autopilot.PX4 and fmt is not None:
+    if fmt is not None and (flavour is Autopilot.PX4 or not value.is_integer()):
         raw = struct.pack('<f', value)
         value = float(struct.unpack(fmt, raw[:struct.calcsize(fmt)])[0])
     return value
@@ -649,7 +666,8 @@ def read_vehicle_state(conn, *, target, autopilot=None, timeout_s=DEFAULT_STATE_
     except _Cancelled:
         raise MissionCancelledError('cancelled while reading the vehicle state', phase='state',
                                     result_name='CANCELLED') from None
-    waited = f'{(retries + 1)} requests, {timeout_s:g} s apart'
+    plural = 's' if retries else ''
+    waited = f'{retries + 1} request{plural}, {timeout_s:g} s apart'
     if not got['home']:
         notes.append(f'no HOME_POSITION after {waited}')
     if not got['position']:
@@ -1267,14 +1285,22 @@ def clear_mission(conn, *, target, mission_type=MAV_MISSION_TYPE_MISSION,
 
 
 def _command(link, command, params, *, timeout_s, retries, confirm_msg=None):
-    """Send COMMAND_LONG until a COMMAND_ACK (or ``confirm_msg(msg)``) answers; return ACK."""
+    """
+    Send COMMAND_LONG until a COMMAND_ACK (or ``confirm_msg(msg)``) answers; return ACK.
+
+    Ends within ``(retries + 1) * timeout_s``: an ``IN_PROGRESS`` ACK postpones the
+    next re-send but not that end.
+    """
+    end = time.monotonic() + (retries + 1) * timeout_s
     for confirmation in range(retries + 1):
+        if time.monotonic() >= end:
+            break
         link.conn.mav.command_long_send(
             target_system=link.target.system, target_component=link.target.component,
             command=command, confirmation=min(confirmation, 255), param1=params[0],
             param2=params[1], param3=params[2], param4=params[3], param5=params[4],
             param6=params[5], param7=params[6])
-        deadline = time.monotonic() + timeout_s
+        deadline = min(time.monotonic() + timeout_s, end)
         while True:
             msg = link.recv(deadline)
             if msg is None:
@@ -1283,7 +1309,7 @@ def _command(link, command, params, *, timeout_s, retries, confirm_msg=None):
                 return MAV_RESULT_ACCEPTED
             if msg.get_type() == 'COMMAND_ACK' and int(msg.command) == command:
                 if int(msg.result) == MAV_RESULT_IN_PROGRESS:
-                    deadline = time.monotonic() + timeout_s
+                    deadline = min(time.monotonic() + timeout_s, end)
                     continue
                 return int(msg.result)
     return None
