@@ -28,7 +28,7 @@ def link(mavlink_client):
 
 def _mission(**kwargs):
     return build_mission(detour_path(), ORIGIN, is_safe=clearance_verifier(),
-                         autopilot='ardupilot', **kwargs)
+                         autopilot='ardupilot', **{'end_action': 'rtl', **kwargs})
 
 
 def _items(n=5):
