@@ -7,9 +7,10 @@ import time
 
 from agwo_planner.mavlink import build_mission
 from agwo_planner.mavlink import uploader
-from agwo_planner.mavlink.items import (MAV_MISSION_DENIED, MAV_MISSION_ERROR,
-                                        MAV_MISSION_INVALID_SEQUENCE, MAV_MISSION_NO_SPACE,
-                                        MAV_MISSION_OPERATION_CANCELLED)
+from agwo_planner.mavlink.items import (compare_missions, MAV_MISSION_DENIED,
+                                        MAV_MISSION_ERROR, MAV_MISSION_INVALID_SEQUENCE,
+                                        MAV_MISSION_NO_SPACE, MAV_MISSION_OPERATION_CANCELLED,
+                                        MissionItem)
 from mavlink_testkit import (clearance_verifier, detour_path, FakeAutopilot, ORIGIN,
                              PX4_FRAMES)
 import pytest
@@ -22,22 +23,13 @@ FAST = {'timeout_s': 0.2, 'item_timeout_s': 0.25, 'download_item_timeout_s': 0.1
 
 
 @pytest.fixture
-def link():
-    opened = []
-
-    def open_to(peer):
-        conn = uploader.connect(f'udpout:127.0.0.1:{peer.port}')
-        opened.append(conn)
-        return conn
-
-    yield open_to
-    for conn in opened:
-        conn.close()
+def link(mavlink_client):
+    return mavlink_client
 
 
 def _mission(autopilot='ardupilot', **kwargs):
     return build_mission(detour_path(), ORIGIN, is_safe=clearance_verifier(),
-                         autopilot=autopilot, **kwargs)
+                         autopilot=autopilot, **{'end_action': 'rtl', **kwargs})
 
 
 def _acks(peer):
@@ -94,16 +86,19 @@ def test_wrong_flavour_is_refused_before_any_upload(link):
     assert not [e for e in peer.events if e[0] == 'count']
 
 
-@pytest.mark.parametrize('code, name', [(MAV_MISSION_NO_SPACE, 'MAV_MISSION_NO_SPACE'),
-                                        (MAV_MISSION_DENIED, 'MAV_MISSION_DENIED')])
-def test_count_refused(link, code, name):
+@pytest.mark.parametrize('code, name, boot_retry_s', [
+    (MAV_MISSION_DENIED, 'MAV_MISSION_DENIED', 5.0),       # never a boot refusal
+    (MAV_MISSION_NO_SPACE, 'MAV_MISSION_NO_SPACE', 0.0),   # boot retries disabled
+])
+def test_count_refused_at_once(link, code, name, boot_retry_s):
     with FakeAutopilot(count_result=code) as peer:
         t0 = time.monotonic()
         with pytest.raises(uploader.MissionRejectedError) as info:
-            uploader.upload_mission(link(peer), _mission(), **FAST)
+            uploader.upload_mission(link(peer), _mission(), boot_retry_s=boot_retry_s, **FAST)
     assert time.monotonic() - t0 < 1.5                 # errors end at once, no retries
     assert info.value.result_name == name and info.value.seq is None
     assert f'{name} in answer to MISSION_COUNT' in str(info.value)
+    assert 'kept refusing' not in str(info.value)
     assert [e for e in peer.events if e[0] == 'count'] == [('count', len(_mission().items))]
 
 
@@ -213,3 +208,18 @@ def test_twenty_percent_loss_against_the_ardupilot_like_peer(link, seed):
     print(f'\nseed {seed}: upload {u.duration_s:.2f} s, {u.retries} re-sends, {u.timeouts} '
           f'timeouts, {u.restarts} restarts, {u.duplicate_requests} duplicate requests, '
           f'{u.nacks} NACKs; download {result.download.retries} re-sends')
+
+
+def test_truncated_centimetres_above_1024_m_still_compare_equal(link):
+    """Compare truncated cm equal: above 1024 m float32 adds up to 0.1 mm to the 1 cm."""
+    lat, lon = -353632620, 1491652370
+    items = [MissionItem(seq=i, frame=5, command=16, lat_e7=lat + 1000 * i, lon_e7=lon,
+                         alt_m=alt) for i, alt in enumerate([0.0, 1024.08, 1024.2, 2500.37])]
+    with FakeAutopilot(ardupilot=True) as peer:
+        result = uploader.upload_mission(link(peer), items, autopilot='ardupilot', **FAST)
+    down = result.downloaded
+    errors = [a.alt_m - b.alt_m for a, b in zip(items[1:], down[1:])]
+    assert all(0 <= e < uploader.ALT_TOLERANCE_M for e in errors), errors
+    assert max(errors) > 0.01                 # beyond items.compare_missions' 1 cm default
+    assert not compare_missions(items, down, home_at_seq0=True).ok
+    assert result.comparison.ok

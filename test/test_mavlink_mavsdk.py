@@ -21,22 +21,13 @@ def autopilot():
 
 
 @pytest.fixture
-def client():
-    conns = []
-
-    def open_to(port):
-        conn = uploader.connect(f'udpout:127.0.0.1:{port}')
-        conns.append(conn)
-        return conn
-
-    yield open_to
-    for conn in conns:
-        conn.close()
+def client(mavlink_client):
+    return mavlink_client
 
 
 def _mission(autopilot, **kwargs):
     return build_mission(detour_path(), ORIGIN, is_safe=clearance_verifier(),
-                         autopilot=autopilot, **kwargs)
+                         autopilot=autopilot, **{'end_action': 'rtl', **kwargs})
 
 
 @pytest.mark.parametrize('flavour, options', [
@@ -75,7 +66,8 @@ def test_upload_of_many_items(autopilot, client):
     t = np.linspace(0.0, 1.0, 2000)
     path = np.column_stack([20000.0 * t, 3000.0 * np.sin(12 * t), 1500.0 + 200.0 * t])
     mission = build_mission(path, ORIGIN, is_safe=lambda p: (True, ''), autopilot='px4',
-                            tolerance_m=0.5, max_deviation_m=0.5, max_items=400)
+                            max_deviation_h_m=0.5, max_deviation_v_m=0.5, max_items=400,
+                            end_action='rtl')
     assert len(mission.items) > 100
     result = uploader.upload_mission(client(autopilot.port), mission, heartbeat_timeout_s=5.0)
     assert autopilot.successful() == list(mission.items)
@@ -95,7 +87,8 @@ def _first_drop(rng, n):
 def test_without_retries_loss_gives_the_predicted_timeout(client, seed):
     """With retries=0 the first dropped mission message decides the outcome, exactly."""
     mission = build_mission(detour_path(), ORIGIN, is_safe=clearance_verifier(),
-                            autopilot='px4', tolerance_m=50.0, max_deviation_m=80.0)
+                            autopilot='px4', max_deviation_h_m=80.0, max_deviation_v_m=80.0,
+                            end_action='rtl')
     mission_items = list(mission.items)
     n_items = len(mission_items)
     assert n_items == 7                   # the seeds above were picked for 7 items
@@ -130,7 +123,8 @@ def test_without_retries_loss_gives_the_predicted_timeout(client, seed):
 
 def test_twenty_percent_loss_both_ways_succeeds_within_retries(client):
     mission = build_mission(detour_path(), ORIGIN, is_safe=clearance_verifier(),
-                            autopilot='px4', tolerance_m=50.0, max_deviation_m=80.0)
+                            autopilot='px4', max_deviation_h_m=80.0, max_deviation_v_m=80.0,
+                            end_action='rtl')
     stats = []
     with MavsdkAutopilot(timeout_s=0.2) as ap:
         for seed in range(4):
@@ -155,3 +149,20 @@ def test_twenty_percent_loss_both_ways_succeeds_within_retries(client):
     for row in stats:
         print(f'{row[0]}: {row[1]:.2f} s, {row[2]}/{row[3]}/{row[4]}/{row[5]}, '
               f'{row[6]}/{row[7]}, {row[8]}')
+
+
+def test_vehicle_state_from_mavsdk_telemetry_and_param_servers(client):
+    """Read HOME_POSITION (MAV_CMD_REQUEST_MESSAGE) and bytewise INT32 params from MAVSDK."""
+    home = (-353632620, 1491652370, 584.25)
+    with MavsdkAutopilot(home=home, params={'RTL_ALT': 2500, 'RTL_RETURN_ALT': 45.5}) as ap:
+        conn = client(ap.port)
+        target = uploader.wait_heartbeat(conn, timeout_s=5.0)
+        states = {flavour: uploader.read_vehicle_state(conn, target=target, autopilot=flavour,
+                                                       timeout_s=0.5, retries=1)
+                  for flavour in ('ardupilot', 'px4')}
+    for state in states.values():
+        assert (round(state.home.lat * 1e7), round(state.home.lon * 1e7)) == home[:2]
+        assert state.home.alt == pytest.approx(584.25, abs=1e-3)
+    # an INT32 sent bytewise is recognised even when an ArduPilot cast was expected
+    assert (states['ardupilot'].rtl_param, states['ardupilot'].rtl_alt_m) == ('RTL_ALT', 25.0)
+    assert states['px4'].rtl_alt_m == 45.5
