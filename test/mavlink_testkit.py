@@ -147,11 +147,17 @@ class MavsdkAutopilot:
             i.param3, i.param4, i.x, i.y, i.z, i.mission_type) for i in plan.mission_items]))
         self._event.set()
 
-    def successful(self, timeout_s=2.0):
-        """Return the items of the last SUCCESS callback, waiting up to ``timeout_s``."""
+    def successful(self, timeout_s=2.0, after=0):
+        """
+        Return the items of the last SUCCESS callback, waiting up to ``timeout_s``.
+
+        MAVSDK runs the callback on its own thread, often after the client has already
+        seen the ACK (and downloaded the mission back), so pass ``after=len(incoming)``
+        taken before an upload to wait for that upload's callback.
+        """
         end = time.monotonic() + timeout_s
         while time.monotonic() < end:
-            ok = [items for name, items in self.incoming if name == 'SUCCESS']
+            ok = [items for name, items in self.incoming[after:] if name == 'SUCCESS']
             if ok:
                 return ok[-1]
             self._event.wait(0.05)

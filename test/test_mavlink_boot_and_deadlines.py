@@ -93,32 +93,33 @@ def test_permanent_no_space_fails_after_the_bound(link):
 
 # --- deadlines ---------------------------------------------------------------------------
 def test_deadline_formula():
-    # attempts * ((retries + 1) * (timeout + item timeout) + 2 * count * item timeout)
-    assert uploader.transfer_deadline_s(20, timeout_s=1.5, item_timeout_s=1.5, retries=5,
-                                        attempts=3) == pytest.approx(3 * (6 * 3.0 + 60.0))
-    assert uploader.transfer_deadline_s(5, timeout_s=0.1, item_timeout_s=0.1, retries=1,
-                                        attempts=1) == pytest.approx(0.4 + 1.0)
-    assert uploader.transfer_deadline_s(0, timeout_s=0.2, item_timeout_s=0.1, retries=3,
-                                        attempts=2) == pytest.approx(2 * 4 * 0.3)
+    # (retries + 1) * (timeout + item timeout) + count * item timeout, per attempt
+    assert uploader.transfer_deadline_s(20, timeout_s=1.5, item_timeout_s=1.5,
+                                        retries=5) == pytest.approx(6 * 3.0 + 30.0)
+    assert uploader.transfer_deadline_s(5, timeout_s=0.1, item_timeout_s=0.1,
+                                        retries=1) == pytest.approx(0.4 + 0.5)
+    assert uploader.transfer_deadline_s(0, timeout_s=0.2, item_timeout_s=0.1,
+                                        retries=3) == pytest.approx(4 * 0.3)
 
 
 def test_peer_that_re_requests_item_0_forever_ends_at_the_deadline(link):
     items = _items(5)
-    expected = uploader.transfer_deadline_s(5, timeout_s=0.1, item_timeout_s=0.1, retries=1,
-                                            attempts=1)
+    expected = uploader.transfer_deadline_s(5, timeout_s=0.1, item_timeout_s=0.1, retries=1)
     with FakeAutopilot(ardupilot=False, stuck_at_seq=0) as peer:
         t0 = time.monotonic()
         with pytest.raises(uploader.MissionTimeoutError) as info:
-            uploader.upload_mission(link(peer), items, autopilot='px4', verify=False, **TIGHT)
+            uploader.upload_mission(link(peer), items, autopilot='px4', verify=False,
+                                    **dict(TIGHT, attempts=3))
         elapsed = time.monotonic() - t0
         time.sleep(0.1)                                 # let the cancel ACK arrive
     err = info.value
     assert err.phase == 'upload' and err.result_name == 'TIMEOUT' and err.seq == 1
-    assert err.deadline_s == pytest.approx(expected) == pytest.approx(1.4)
-    assert str(err).startswith('upload did not complete within 1.4 s (5 items, timeout '
-                               '0.1 s, item timeout 0.1 s, 1 retries, 1 attempts)')
+    assert err.deadline_s == pytest.approx(expected) == pytest.approx(0.9)
+    assert str(err) == ('upload did not complete within 0.9 s (5 items, timeout 0.1 s, item '
+                        'timeout 0.1 s, 1 retries; attempt 1 of 3)')
     requests = [seq for kind, seq in peer.events if kind == 'request']
     assert len(requests) > 10 and set(requests) == {0}  # it really kept re-requesting
+    assert len(_counts(peer)) == 1                      # a deadline is final: no restart
     assert peer.uploads == 0 and MAV_MISSION_OPERATION_CANCELLED in peer.gcs_acks
     assert elapsed >= expected
     print(f'\nre-request-forever peer: ended after {elapsed:.2f} s, deadline {expected:g} s, '

@@ -43,7 +43,7 @@ def test_server_receives_exactly_the_built_items_and_download_matches(
                                      progress=progress.append, heartbeat_timeout_s=5.0)
     assert result.ack == 'MAV_MISSION_ACCEPTED' and result.count == len(mission.items)
     assert (result.target.system, result.target.component) == (1, 1)
-    received = autopilot.successful()
+    received = autopilot.successful(after=before)
     assert len(autopilot.incoming) > before and received is not None
     # commands, frames, integer lat/lon, float32 altitudes and params, flags: all equal
     assert received == list(mission.items)
@@ -68,8 +68,9 @@ def test_upload_of_many_items(autopilot, client):
     mission = build_mission(path, ORIGIN, is_safe=lambda p: (True, ''), autopilot='px4',
                             tolerance_m=0.5, max_deviation_m=0.5, max_items=400)
     assert len(mission.items) > 100
+    before = len(autopilot.incoming)
     result = uploader.upload_mission(client(autopilot.port), mission, heartbeat_timeout_s=5.0)
-    assert autopilot.successful() == list(mission.items)
+    assert autopilot.successful(after=before) == list(mission.items)
     assert result.comparison.ok
     print(f'\n{len(mission.items)} items: upload {result.upload.duration_s * 1e3:.1f} ms, '
           f'download {result.download.duration_s * 1e3:.1f} ms')
@@ -126,6 +127,7 @@ def test_twenty_percent_loss_both_ways_succeeds_within_retries(client):
     with MavsdkAutopilot(timeout_s=0.2) as ap:
         for seed in range(4):
             with LossyProxy(ap.port, loss=0.2, seed=seed) as proxy:
+                before = len(ap.incoming)
                 t0 = time.monotonic()
                 result = uploader.upload_mission(
                     client(proxy.port), mission, timeout_s=0.3, item_timeout_s=0.3,
@@ -134,7 +136,7 @@ def test_twenty_percent_loss_both_ways_succeeds_within_retries(client):
             # success only after the server's ACCEPTED actually reached the client ...
             assert 0 in [m.type for m in proxy.delivered('down', 'MISSION_ACK')]
             # ... and the server holds exactly our mission, read back identically
-            assert ap.successful() == list(mission.items)
+            assert ap.successful(after=before) == list(mission.items)
             assert list(result.downloaded) == list(mission.items)
             dropped = proxy.dropped()
             assert dropped['up'] + dropped['down'] > 0

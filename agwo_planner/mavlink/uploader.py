@@ -32,10 +32,11 @@ in any link.  The client follows the devguide's mission protocol
 * then the mission is downloaded back and compared item by item (on ArduPilot seq 0
   is the vehicle's home and is compared leniently; altitudes within 12 mm, since
   ArduPilot truncates to whole centimetres);
-* every phase has an overall deadline (:func:`transfer_deadline_s` for upload and
-  download, ``(retries + 1) * timeout`` for commands and the state read), so no peer,
-  however it behaves, keeps the client busy for ever; a download accepts at most
-  ``max_count`` items and rejects an invalid item (:class:`MissionProtocolError`).
+* every phase has an overall deadline (:func:`transfer_deadline_s` per attempt of
+  upload and download, ``(retries + 1) * timeout`` for commands and the state
+  read), so no peer, however it behaves, keeps the client busy for ever; a download
+  accepts at most ``max_count`` items and rejects an invalid item
+  (:class:`MissionProtocolError`).
 
 Timeouts (devguide): 1.5 s per request, 5 retries.  During an upload the vehicle
 drives the transfer and re-requests what it misses, so items are only ever sent in
@@ -710,17 +711,19 @@ def _describe(item):
     return f'command {item.command}, frame {item.frame}'
 
 
-def transfer_deadline_s(count, *, timeout_s, item_timeout_s, retries, attempts):
+def transfer_deadline_s(count, *, timeout_s, item_timeout_s, retries):
     """
-    Return the overall deadline of an upload or a download of ``count`` items.
+    Return the deadline of one attempt of an upload or a download of ``count`` items.
 
-    ``attempts * ((retries + 1) * (timeout_s + item_timeout_s) + 2 * count *
-    item_timeout_s)``: per attempt, the opening message (MISSION_COUNT or
-    MISSION_REQUEST_LIST) with all its retries, the closing wait (the final ACK, the
-    last item) with all its retries, and two item timeouts per item, i.e. room for one
-    lost message per item on average; a transfer that has not ended by then is not
-    making progress, whatever the peer keeps sending.  An upload that met the
-    vehicle's boot window gets ``boot_retry_s`` on top (see :func:`send_mission`).
+    ``(retries + 1) * (timeout_s + item_timeout_s) + count * item_timeout_s``: the
+    opening message (MISSION_COUNT or MISSION_REQUEST_LIST) with all its retries, the
+    closing wait (the final ACK, the last item) with all its retries, and one item
+    timeout per item, which a cooperating vehicle uses only for a lost message (a
+    delivered item is answered within a round trip).  An attempt still running then
+    is not making progress, whatever the peer keeps sending, and the phase fails at
+    once, without a restart; a phase of ``attempts`` restarts after timeouts therefore
+    ends within ``attempts`` times this.  An upload that met the vehicle's boot window
+    gets ``boot_retry_s`` on top (see :func:`send_mission`).
 
     Parameters
     ----------
@@ -732,8 +735,6 @@ def transfer_deadline_s(count, *, timeout_s, item_timeout_s, retries, attempts):
         Wait per item.
     retries : int
         Re-sends per message.
-    attempts : int
-        Whole transfers.
 
     Returns
     -------
@@ -741,20 +742,27 @@ def transfer_deadline_s(count, *, timeout_s, item_timeout_s, retries, attempts):
         Seconds.
 
     """
-    per_attempt = (retries + 1) * (timeout_s + item_timeout_s) + 2 * count * item_timeout_s
-    return attempts * per_attempt
+    return (retries + 1) * (timeout_s + item_timeout_s) + count * item_timeout_s
 
 
 class _Budget:
-    """The overall deadline of one phase; raises MissionTimeoutError once it is spent."""
+    """The deadline of one attempt; raises MissionTimeoutError once it is spent."""
 
     def __init__(self, phase, count, *, timeout_s, item_timeout_s, retries, attempts):
         self.phase = phase
-        self.t0 = time.monotonic()
         self.timing = {'timeout_s': timeout_s, 'item_timeout_s': item_timeout_s,
-                       'retries': retries, 'attempts': attempts}
+                       'retries': retries}
+        self.attempts = attempts
+        self.attempt = 0
+        self.t0 = self.start = time.monotonic()
         self.extra_s = 0.0
         self.set_count(count)
+
+    def restart(self):
+        """Start the next attempt's clock."""
+        self.attempt += 1
+        self.start = time.monotonic()
+        self.extra_s = 0.0
 
     def set_count(self, count):
         self.count = count
@@ -762,14 +770,14 @@ class _Budget:
 
     @property
     def end(self):
-        return self.t0 + self.limit_s + self.extra_s
+        return self.start + self.limit_s + self.extra_s
 
     def clip(self, deadline):
-        """Return the earlier of ``deadline`` and the phase's end."""
+        """Return the earlier of ``deadline`` and the attempt's end."""
         return min(deadline, self.end)
 
     def check(self, seq=None):
-        """Raise MissionTimeoutError once the phase deadline has passed."""
+        """Raise MissionTimeoutError once the attempt's deadline has passed."""
         if time.monotonic() < self.end:
             return
         t = self.timing
@@ -777,9 +785,9 @@ class _Budget:
         raise MissionTimeoutError(
             f'{self.phase} did not complete within {self.limit_s + self.extra_s:g} s '
             f'({self.count} items, timeout {t["timeout_s"]:g} s, item timeout '
-            f'{t["item_timeout_s"]:g} s, {t["retries"]} retries, {t["attempts"]} attempts'
-            f'{boot})', phase=self.phase, result_name='TIMEOUT', seq=seq,
-            deadline_s=self.limit_s + self.extra_s)
+            f'{t["item_timeout_s"]:g} s, {t["retries"]} retries{boot}; attempt '
+            f'{self.attempt} of {self.attempts})', phase=self.phase, result_name='TIMEOUT',
+            seq=seq, deadline_s=self.limit_s + self.extra_s)
 
 
 def send_mission(conn, items, *, target, mission_type=MAV_MISSION_TYPE_MISSION,
@@ -798,10 +806,10 @@ def send_mission(conn, items, *, target, mission_type=MAV_MISSION_TYPE_MISSION,
     ``boot_retry_s`` the refusal is final.  Any other refusal (DENIED ...) is final at
     once.
 
-    Deadline: the whole upload, restarts included, ends within
-    :func:`transfer_deadline_s` (plus ``boot_retry_s`` when the vehicle refused
-    during its boot window), with a :class:`MissionTimeoutError` saying so, however
-    the vehicle behaves (re-requesting one item for ever, say).
+    Deadline: each attempt ends within :func:`transfer_deadline_s` (plus
+    ``boot_retry_s`` when the vehicle refused during its boot window), with a
+    :class:`MissionTimeoutError` saying so and no restart, however the vehicle behaves
+    (re-requesting one item for ever, say).
 
     Parameters
     ----------
@@ -862,6 +870,7 @@ def send_mission(conn, items, *, target, mission_type=MAV_MISSION_TYPE_MISSION,
     sent_ever = set()
     try:
         for attempt in range(1, attempts + 1):
+            budget.restart()
             result = _upload_attempt(link, items, stats, mission_type, timeout_s,
                                      item_timeout_s, retries, progress, sent_ever, budget,
                                      boot)
@@ -1043,7 +1052,7 @@ def download_mission(conn, *, target, mission_type=MAV_MISSION_TYPE_MISSION,
     devguide's 250 ms for items).  A vehicle may abandon its side when requests come
     slower than its own timeout (MAVSDK's server gives up after its 0.5 s timeout and
     retries), so when an item stays unanswered the download restarts from
-    MISSION_REQUEST_LIST, up to ``attempts`` times.  The whole download ends within
+    MISSION_REQUEST_LIST, up to ``attempts`` times.  Each attempt ends within
     :func:`transfer_deadline_s` of the count the vehicle reported; a count above
     ``max_count`` and an item that is not a valid MissionItem end it at once
     (:class:`MissionProtocolError`).  Every error names the phase and the seq.
@@ -1097,6 +1106,7 @@ def download_mission(conn, *, target, mission_type=MAV_MISSION_TYPE_MISSION,
                      retries=retries, attempts=attempts)
     try:
         for attempt in range(1, attempts + 1):
+            budget.restart()
             outcome = _download_attempt(link, stats, mission_type, timeout_s, item_timeout_s,
                                         retries, progress, budget, max_count)
             if not isinstance(outcome, MissionTimeoutError):
@@ -1453,10 +1463,10 @@ def upload_mission(conn, mission, *, target=None, autopilot=None, clear=False, v
 
     Blocking; run it in a worker thread and cancel through ``cancel_event``.  It
     returns only after ``MISSION_ACK`` ``MAV_MISSION_ACCEPTED`` (and a matching
-    download, with ``verify``); every other outcome raises.  The upload and the
-    download each end within :func:`transfer_deadline_s` (the upload plus
-    ``boot_retry_s`` when the vehicle was still booting); the download accepts at
-    most as many items as were uploaded.
+    download, with ``verify``); every other outcome raises.  Each attempt of the
+    upload and of the download ends within :func:`transfer_deadline_s` (the upload
+    plus ``boot_retry_s`` when the vehicle was still booting); the download accepts
+    at most as many items as were uploaded.
 
     Parameters
     ----------
