@@ -1,0 +1,404 @@
+# Copyright 2026 agwo_planner contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Route stage: minimum-cost corridors on a coarse grid, found before the optimizer runs.
+
+The fused terrain (eq. 3) is reduced to a coarse grid of at most ``max_cells``
+cells (default :data:`DEFAULT_MAX_CELLS`, hard limit :data:`MAX_CELLS`).  Per
+cell:
+
+* the lowest safe altitude is the highest terrain node of the cell (corners
+  included) plus ``d_t_min`` plus ``margin_m``;
+* the cell is blocked where that altitude exceeds the plan's top altitude
+  (``top_m``: the ceiling, or the planner's ``z_high``), and inside a no-fly
+  cylinder (inflated by half a cell diagonal plus ``margin_m``) that the UAV can
+  neither pass over nor under;
+* the flight altitude is the start-goal altitude line (interpolated by the
+  cell's position along the axis) raised to the safe altitude and capped by the
+  top.
+
+Neighbouring cells (8-connected) are joined by an edge with the cost of eq. 4
+on the straight leg between their centres at their flight altitudes:
+``delta_f * c1 * L_km`` (3-D length, so climbs cost) plus
+``delta_t * mean(p) * L / L_straight``, where ``p`` is the summed crash
+probability of eq. 7 at each cell.  Dividing by the straight start-goal length
+makes the length-weighted mean of eqs. 8-9 additive along the route (exact for
+a route of the straight length).  The minimum-cost route is found with
+:func:`scipy.sparse.csgraph.dijkstra`.  Further corridors come from penalising
+the cells near the routes found so far and searching again; a new route is
+kept only if most of it lies away from the earlier ones.
+
+When the goal cannot be reached, :func:`find_routes` answers ``NO_ROUTE`` in
+milliseconds with the reachable cell nearest the goal.
+"""
+
+from dataclasses import dataclass, field
+import math
+import time
+from typing import Optional, Tuple
+
+from agwo_planner.env.model import crash_probability
+from agwo_planner.planning.cost import CostWeights
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+OK = 'OK'
+NO_ROUTE = 'NO_ROUTE'
+
+#: Default number of coarse cells (about 200 x 200); the graph search then takes milliseconds.
+DEFAULT_MAX_CELLS = 40_000
+#: Largest accepted ``max_cells`` (one million cells, about 0.5 s per corridor).
+MAX_CELLS = 1_000_000
+
+# the 4 forward neighbour offsets (row, column) of an undirected 8-connected grid
+_OFFSETS = ((0, 1), (1, 0), (1, 1), (1, -1))
+
+
+@dataclass(frozen=True)
+class RouteResult:
+    """
+    Outcome of the route stage.
+
+    Attributes
+    ----------
+    ok : bool
+        True when at least one route joins start and goal.
+    code : str
+        ``'OK'`` or ``'NO_ROUTE'``.
+    reason : str
+        Why there is no route ('' on success); starts with ``'no route'``.
+    where : tuple of float, optional
+        ``(x, y, z)`` of the reachable cell nearest the goal (its flight altitude) when
+        there is no route.
+    routes : tuple of numpy.ndarray
+        Corridors, best first, each ``(m, 3)`` from start to goal: start, coarse cell
+        centres at their flight altitudes, goal.
+    lengths : tuple of float
+        3-D length of each route in metres.
+    costs : tuple of float
+        Graph cost of each route (the eq. 4 estimate, before the corridor penalties).
+    cell_m : tuple of float
+        ``(dx, dy)`` of a coarse cell in metres.
+    shape : tuple of int
+        ``(rows, columns)`` of the coarse grid.
+    runtime_s : float
+        Wall-clock time of the route stage.
+
+    """
+
+    ok: bool
+    code: str
+    reason: str = ''
+    where: Optional[Tuple[float, float, float]] = None
+    routes: Tuple[np.ndarray, ...] = field(default=(), repr=False)
+    lengths: Tuple[float, ...] = ()
+    costs: Tuple[float, ...] = ()
+    cell_m: Tuple[float, float] = (math.nan, math.nan)
+    shape: Tuple[int, int] = (0, 0)
+    runtime_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class CoarseGrid:
+    """
+    The coarse cell model of the route stage.
+
+    Attributes
+    ----------
+    x0, y0 : float
+        Centre of cell ``(0, 0)``.
+    dx, dy : float
+        Cell size in metres.
+    safe : numpy.ndarray
+        Lowest safe altitude per cell, shape ``(rows, columns)``.
+    blocked : numpy.ndarray
+        bool, shape ``(rows, columns)``.
+    altitude : numpy.ndarray
+        Flight altitude per cell.
+    threat : numpy.ndarray
+        Summed crash probability of eq. 7 at the flight altitude per cell.
+
+    """
+
+    x0: float
+    y0: float
+    dx: float
+    dy: float
+    safe: np.ndarray
+    blocked: np.ndarray
+    altitude: np.ndarray
+    threat: np.ndarray
+
+    @property
+    def shape(self):
+        """Return ``(rows, columns)``."""
+        return self.safe.shape
+
+    def centres(self):
+        """Return the cell centre coordinates ``(X, Y)``, each ``(rows, columns)``."""
+        rows, cols = self.shape
+        return np.meshgrid(self.x0 + self.dx * np.arange(cols),
+                           self.y0 + self.dy * np.arange(rows))
+
+    def cell_of(self, x, y):
+        """Return the ``(row, column)`` of the cell containing ``(x, y)`` (clamped)."""
+        rows, cols = self.shape
+        i = int(np.clip(np.floor((x - self.x0) / self.dx + 0.5), 0, cols - 1))
+        j = int(np.clip(np.floor((y - self.y0) / self.dy + 0.5), 0, rows - 1))
+        return j, i
+
+
+def _check(name, value, minimum, strict=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(value) or (value <= minimum if strict else value < minimum):
+        raise ValueError(f'{name} must be a finite number {">" if strict else ">="} {minimum}, '
+                         f'got {value!r}')
+    return float(value)
+
+
+def coarse_grid(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_m=0.0,
+                max_cells=DEFAULT_MAX_CELLS):
+    """
+    Reduce the environment to the coarse cells of the route stage.
+
+    Parameters
+    ----------
+    env : Environment
+        Fused terrain, cones and no-fly zones.
+    start, goal : array_like
+        ``(x, y, z)`` in map metres.
+    top_m : float
+        Highest altitude of the plan (ceiling or the planner's top of the search box).
+    d_t_min, d_t_max : float
+        Distances of eq. 7; ``d_t_min`` is the required clearance.
+    margin_m : float
+        Extra clearance on top of ``d_t_min``, and extra radius of no-fly zones.
+    max_cells : int
+        Largest number of coarse cells.
+
+    Returns
+    -------
+    CoarseGrid
+        The cells; start and goal cells are never blocked.
+
+    """
+    grid = env.terrain
+    ny, nx = grid.shape
+    f = max(1, int(math.ceil(math.sqrt((nx - 1) * (ny - 1) / max_cells))))
+    rows, cols = -(-(ny - 1) // f), -(-(nx - 1) // f)
+    # cell (J, I) covers nodes [J f, J f + f] x [I f, I f + f] (shared edges, corners included)
+    padded = np.pad(grid.heights, ((0, rows * f + 1 - ny), (0, cols * f + 1 - nx)), mode='edge')
+    along_x = ndimage.maximum_filter1d(padded, f + 1, axis=1, origin=-(f // 2))
+    both = ndimage.maximum_filter1d(along_x, f + 1, axis=0, origin=-(f // 2))
+    terrain_max = both[:rows * f:f, :cols * f:f]
+    safe = terrain_max + d_t_min + margin_m
+    dx, dy = f * grid.dx, f * grid.dy
+    x0, y0 = grid.x0 + 0.5 * dx, grid.y0 + 0.5 * dy
+    gx, gy = np.meshgrid(x0 + dx * np.arange(cols), y0 + dy * np.arange(rows))
+
+    # flight altitude: the start-goal altitude line, raised to the safe altitude, capped
+    start = np.asarray(start, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    axis = goal[:2] - start[:2]
+    u = np.clip(((gx - start[0]) * axis[0] + (gy - start[1]) * axis[1]) / (axis @ axis), 0, 1)
+    altitude = np.minimum(np.maximum(start[2] + u * (goal[2] - start[2]), safe), top_m)
+    blocked = safe > top_m
+
+    # no-fly cylinders: fly over one when its top leaves room below top_m, else blocked
+    half_diagonal = 0.5 * math.hypot(dx, dy)
+    for x, y, radius, z_min, z_max in env.nofly_array():
+        inside = np.hypot(gx - x, gy - y) < radius + half_diagonal + margin_m
+        over = z_max + d_t_min + margin_m
+        under = z_min - margin_m
+        passes_under = safe <= under
+        raise_to = inside & ~passes_under
+        blocked |= raise_to & (over > top_m)
+        altitude = np.where(raise_to & (over <= top_m), np.maximum(altitude, over), altitude)
+        altitude = np.where(inside & passes_under, np.minimum(altitude, under), altitude)
+    cones = env.cone_array()
+    if len(cones):
+        d = np.hypot(gx[..., None] - cones[:, 0], gy[..., None] - cones[:, 1])
+        threat = crash_probability(d, altitude[..., None], cones, d_t_min, d_t_max).sum(-1)
+    else:
+        threat = np.zeros_like(altitude)
+    tmp = CoarseGrid(x0, y0, dx, dy, safe, blocked, altitude, threat)
+    for point in (start, goal):
+        j, i = tmp.cell_of(point[0], point[1])
+        blocked[j, i] = False
+        altitude[j, i] = point[2]
+    return CoarseGrid(x0, y0, dx, dy, safe, blocked, altitude, threat)
+
+
+def _edges(cells, weights, straight_m):
+    """Return the undirected edge list ``(a, b, length_m, cost)`` of the free cells."""
+    rows, cols = cells.shape
+    index = np.arange(rows * cols).reshape(rows, cols)
+    free = ~cells.blocked
+    a_all, b_all, length_all = [], [], []
+    for di, dj in _OFFSETS:
+        r0, r1 = 0, rows - di
+        c0, c1 = max(0, -dj), cols - max(0, dj)
+        a = (slice(r0, r1), slice(c0, c1))
+        b = (slice(r0 + di, r1 + di), slice(c0 + dj, c1 + dj))
+        ok = free[a] & free[b]
+        horizontal = math.hypot(di * cells.dy, dj * cells.dx)
+        dz = cells.altitude[b] - cells.altitude[a]
+        a_all.append(index[a][ok])
+        b_all.append(index[b][ok])
+        length_all.append(np.sqrt(horizontal ** 2 + dz[ok] ** 2))
+    a = np.concatenate(a_all)
+    b = np.concatenate(b_all)
+    length = np.concatenate(length_all)
+    p = cells.threat.reshape(-1)
+    cost = (weights.fuel * weights.fuel_per_km * length / 1000.0                   # eq. 5
+            + weights.threat * 0.5 * (p[a] + p[b]) * length / straight_m)          # eqs. 7-9
+    return a, b, length, cost
+
+
+def _search(n, a, b, cost, source):
+    graph = coo_matrix((cost + 1e-9, (a, b)), shape=(n, n)).tocsr()
+    return dijkstra(graph, directed=False, indices=source, return_predecessors=True)
+
+
+def _trace(pred, target):
+    chain = [target]
+    while pred[chain[-1]] >= 0:
+        chain.append(pred[chain[-1]])
+    return np.array(chain[::-1])
+
+
+def find_routes(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_m=0.0,
+                weights=CostWeights(), n_routes=3, max_cells=DEFAULT_MAX_CELLS,
+                corridor_m=None, penalty=2.0):
+    """
+    Find up to ``n_routes`` distinct minimum-cost corridors from ``start`` to ``goal``.
+
+    Parameters
+    ----------
+    env : Environment
+        Fused terrain, cones and no-fly zones.
+    start, goal : array_like
+        ``(x, y, z)`` in map metres (checked by the caller: inside the map, clear).
+    top_m : float
+        Highest altitude of the plan; cells whose safe altitude exceeds it are blocked.
+    d_t_min, d_t_max : float
+        Distances of eq. 7 in metres; ``d_t_min`` is the required clearance.
+    margin_m : float
+        Extra clearance (the planner's search margin) and extra no-fly radius.
+    weights : CostWeights
+        delta_f, delta_t and c1 of eqs. 4-5.
+    n_routes : int
+        Largest number of corridors (>= 1).
+    max_cells : int
+        Largest number of coarse cells (1 to :data:`MAX_CELLS`).
+    corridor_m : float, optional
+        Half-width of the band around a found route that is penalised for the next search
+        (default 5 % of the longer map side, at least 2 cells).
+    penalty : float
+        Edge costs inside a band are multiplied by ``1 + penalty`` (> 0).
+
+    Returns
+    -------
+    RouteResult
+        The corridors (best first), or ``NO_ROUTE`` with the reachable cell nearest the goal.
+
+    Raises
+    ------
+    ValueError
+        On an out-of-range argument.
+
+    """
+    t0 = time.perf_counter()
+    if isinstance(n_routes, bool) or not isinstance(n_routes, (int, np.integer)) \
+            or n_routes < 1:
+        raise ValueError(f'n_routes must be an integer >= 1, got {n_routes!r}')
+    if isinstance(max_cells, bool) or not isinstance(max_cells, (int, np.integer)) \
+            or not 1 <= max_cells <= MAX_CELLS:
+        raise ValueError(f'max_cells must be an integer in [1, {MAX_CELLS}], got {max_cells!r}')
+    top_m = _check('top_m', top_m, -math.inf)
+    d_t_min = _check('d_t_min', d_t_min, 0.0)
+    d_t_max = _check('d_t_max', d_t_max, d_t_min, strict=True)
+    margin_m = _check('margin_m', margin_m, 0.0)
+    penalty = _check('penalty', penalty, 0.0, strict=True)
+    start = np.asarray(start, dtype=float).reshape(3)
+    goal = np.asarray(goal, dtype=float).reshape(3)
+    straight = float(np.linalg.norm(goal[:2] - start[:2]))
+    if straight <= 0.0:
+        raise ValueError('start and goal must differ horizontally')
+
+    cells = coarse_grid(env, start, goal, top_m=top_m, d_t_min=d_t_min, d_t_max=d_t_max,
+                        margin_m=margin_m, max_cells=int(max_cells))
+    rows, cols = cells.shape
+    n = rows * cols
+    src = np.ravel_multi_index(cells.cell_of(start[0], start[1]), cells.shape)
+    dst = np.ravel_multi_index(cells.cell_of(goal[0], goal[1]), cells.shape)
+    a, b, length, cost = _edges(cells, weights, straight)
+    meta = {'cell_m': (cells.dx, cells.dy), 'shape': (rows, cols)}
+    dist, pred = _search(n, a, b, cost, src)
+    if not math.isfinite(dist[dst]):
+        return _no_route(cells, dist, goal, top_m, env, t0, meta)
+
+    xmin, xmax, ymin, ymax = env.extent
+    if corridor_m is None:
+        corridor_m = max(0.05 * max(xmax - xmin, ymax - ymin), 2 * max(cells.dx, cells.dy))
+    corridor_m = _check('corridor_m', corridor_m, 0.0, strict=True)
+    band_cells = (max(1, round(corridor_m / cells.dy)), max(1, round(corridor_m / cells.dx)))
+    gx, gy = cells.centres()
+    routes, lengths, costs, bands = [], [], [], np.zeros((rows, cols), dtype=bool)
+    factor = np.ones(n)
+    chain = _trace(pred, dst)
+    for attempt in range(2 * n_routes):
+        mask = np.zeros(n, dtype=bool)
+        mask[chain] = True
+        # distinct: most of the new route lies outside the bands of the earlier ones
+        if not routes or bands.reshape(-1)[chain].mean() < 0.5:
+            route = np.column_stack([gx.reshape(-1)[chain], gy.reshape(-1)[chain],
+                                     cells.altitude.reshape(-1)[chain]])
+            route = np.vstack([start, route[1:-1], goal]) if len(route) > 2 \
+                else np.vstack([start, goal])
+            routes.append(route)
+            lengths.append(float(np.linalg.norm(np.diff(route, axis=0), axis=1).sum()))
+            costs.append(_chain_cost(cells, chain, weights, straight))
+            if len(routes) == n_routes:
+                break
+        bands |= ndimage.maximum_filter(mask.reshape(rows, cols),
+                                        size=(2 * band_cells[0] + 1, 2 * band_cells[1] + 1))
+        factor[bands.reshape(-1)] *= 1.0 + penalty
+        _, pred = _search(n, a, b, cost * np.maximum(factor[a], factor[b]), src)
+        chain = _trace(pred, dst)
+    return RouteResult(True, OK, '', None, tuple(routes), tuple(lengths), tuple(costs),
+                       runtime_s=time.perf_counter() - t0, **meta)
+
+
+def _chain_cost(cells, chain, weights, straight_m):
+    """Return the graph cost of a chain of cells (the edge costs of :func:`_edges`)."""
+    rows, cols = np.unravel_index(chain, cells.shape)
+    xy = np.column_stack([cols * cells.dx, rows * cells.dy])
+    z = cells.altitude.reshape(-1)[chain]
+    p = cells.threat.reshape(-1)[chain]
+    length = np.sqrt((np.diff(xy, axis=0) ** 2).sum(1) + np.diff(z) ** 2)
+    cost = (weights.fuel * weights.fuel_per_km * length / 1000.0
+            + weights.threat * 0.5 * (p[1:] + p[:-1]) * length / straight_m)
+    return float(cost.sum())
+
+
+def _no_route(cells, dist, goal, top_m, env, t0, meta):
+    rows, cols = cells.shape
+    gx, gy = cells.centres()
+    reach = np.isfinite(dist)
+    d = np.hypot(gx.reshape(-1) - goal[0], gy.reshape(-1) - goal[1])
+    d[~reach] = np.inf
+    k = int(np.argmin(d))
+    where = (float(gx.reshape(-1)[k]), float(gy.reshape(-1)[k]),
+             float(cells.altitude.reshape(-1)[k]))
+    causes = 'terrain or walls above the top altitude'
+    if len(env.no_fly):
+        causes += ' and no-fly zones'
+    reason = (f'no route: the goal ({goal[0]:.1f}, {goal[1]:.1f}) is cut off from the start by '
+              f'{causes} ({top_m:.1f} m, with the clearance); the reachable cell nearest the '
+              f'goal is at ({where[0]:.1f}, {where[1]:.1f}), {d[k]:.1f} m from it '
+              f'(coarse grid {rows} x {cols} cells of {cells.dx:.1f} x {cells.dy:.1f} m)')
+    return RouteResult(False, NO_ROUTE, reason, where, runtime_s=time.perf_counter() - t0,
+                       **meta)
