@@ -159,7 +159,7 @@ def _check(name, value, minimum, strict=False):
 
 
 def coarse_grid(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_m=0.0,
-                max_cells=DEFAULT_MAX_CELLS):
+                max_cells=DEFAULT_MAX_CELLS, buffer_m=0.0):
     """
     Reduce the environment to the coarse cells of the route stage.
 
@@ -177,6 +177,9 @@ def coarse_grid(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_
         Extra clearance on top of ``d_t_min``, and extra radius of no-fly zones.
     max_cells : int
         Largest number of coarse cells.
+    buffer_m : float
+        The safe altitude of a cell is the highest within this horizontal distance
+        (a square window), and no-fly zones grow by it: routes keep that far from obstacles.
 
     Returns
     -------
@@ -184,17 +187,32 @@ def coarse_grid(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_
         The cells; start and goal cells are never blocked.
 
     """
-    grid = env.terrain
+    f, terrain_max = _terrain_max(env.terrain, max_cells)
+    return _cells(env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m, buffer_m)
+
+
+def _terrain_max(grid, max_cells):
+    """Return the coarsening factor and the highest node of every coarse cell."""
     ny, nx = grid.shape
     f = max(1, int(math.ceil(math.sqrt((nx - 1) * (ny - 1) / max_cells))))
     rows, cols = -(-(ny - 1) // f), -(-(nx - 1) // f)
     # cell (J, I) covers nodes [J f, J f + f] x [I f, I f + f] (shared edges, corners included)
     padded = np.pad(grid.heights, ((0, rows * f + 1 - ny), (0, cols * f + 1 - nx)), mode='edge')
-    along_x = ndimage.maximum_filter1d(padded, f + 1, axis=1, origin=-(f // 2))
-    both = ndimage.maximum_filter1d(along_x, f + 1, axis=0, origin=-(f // 2))
-    terrain_max = both[:rows * f:f, :cols * f:f]
+    # blocks of f nodes, then the shared node after each block
+    along_x = np.maximum(padded[:, :cols * f].reshape(-1, cols, f).max(axis=2),
+                         padded[:, f::f][:, :cols])
+    return f, np.maximum(along_x[:rows * f].reshape(rows, f, cols).max(axis=1),
+                         along_x[f::f][:rows])
+
+
+def _cells(env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m, buffer_m):
+    grid = env.terrain
+    rows, cols = terrain_max.shape
     safe = terrain_max + d_t_min + margin_m
     dx, dy = f * grid.dx, f * grid.dy
+    if buffer_m > 0.0:
+        size = (2 * int(math.ceil(buffer_m / dy)) + 1, 2 * int(math.ceil(buffer_m / dx)) + 1)
+        safe = ndimage.maximum_filter(safe, size=size, mode='nearest')
     x0, y0 = grid.x0 + 0.5 * dx, grid.y0 + 0.5 * dy
     gx, gy = np.meshgrid(x0 + dx * np.arange(cols), y0 + dy * np.arange(rows))
 
@@ -209,7 +227,7 @@ def coarse_grid(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_
     # no-fly cylinders: fly over one when its top leaves room below top_m, else blocked
     half_diagonal = 0.5 * math.hypot(dx, dy)
     for x, y, radius, z_min, z_max in env.nofly_array():
-        inside = np.hypot(gx - x, gy - y) < radius + half_diagonal + margin_m
+        inside = np.hypot(gx - x, gy - y) < radius + half_diagonal + margin_m + buffer_m
         over = z_max + d_t_min + margin_m
         under = z_min - margin_m
         passes_under = safe <= under
@@ -257,9 +275,16 @@ def _edges(cells, weights, straight_m):
     return a, b, length, cost
 
 
-def _search(n, a, b, cost, source):
-    graph = coo_matrix((cost + 1e-9, (a, b)), shape=(n, n)).tocsr()
-    return dijkstra(graph, directed=False, indices=source, return_predecessors=True)
+def _graph(n, a, b, cost):
+    """Return the CSR graph (both directions stored) and the row of each stored edge."""
+    graph = coo_matrix((np.concatenate([cost, cost]) + 1e-9,
+                        (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(n, n)).tocsr()
+    return graph, np.repeat(np.arange(n), np.diff(graph.indptr))
+
+
+def _search(graph, source):
+    # both directions are stored, so the directed search needs no conversion
+    return dijkstra(graph, directed=True, indices=source, return_predecessors=True)
 
 
 def _trace(pred, target):
@@ -271,7 +296,7 @@ def _trace(pred, target):
 
 def find_routes(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_m=0.0,
                 weights=CostWeights(), n_routes=3, max_cells=DEFAULT_MAX_CELLS,
-                corridor_m=None, penalty=2.0):
+                corridor_m=None, penalty=2.0, buffer_m=None):
     """
     Find up to ``n_routes`` distinct minimum-cost corridors from ``start`` to ``goal``.
 
@@ -298,6 +323,10 @@ def find_routes(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_
         (default 5 % of the longer map side, at least 2 cells).
     penalty : float
         Edge costs inside a band are multiplied by ``1 + penalty`` (> 0).
+    buffer_m : float, optional
+        Horizontal distance the straightened legs of a route keep from cells whose safe
+        altitude is above them (default one cell; the planner passes its search's guard
+        radius plus one cell).
 
     Returns
     -------
@@ -328,17 +357,31 @@ def find_routes(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_
     if straight <= 0.0:
         raise ValueError('start and goal must differ horizontally')
 
-    cells = coarse_grid(env, start, goal, top_m=top_m, d_t_min=d_t_min, d_t_max=d_t_max,
-                        margin_m=margin_m, max_cells=int(max_cells))
+    f, terrain_max = _terrain_max(env.terrain, int(max_cells))
+    args = (env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m)
+    cells = _cells(*args, 0.0)
     rows, cols = cells.shape
     n = rows * cols
     src = np.ravel_multi_index(cells.cell_of(start[0], start[1]), cells.shape)
     dst = np.ravel_multi_index(cells.cell_of(goal[0], goal[1]), cells.shape)
-    a, b, length, cost = _edges(cells, weights, straight)
     meta = {'cell_m': (cells.dx, cells.dy), 'shape': (rows, cols)}
-    dist, pred = _search(n, a, b, cost, src)
-    if not math.isfinite(dist[dst]):
-        return _no_route(cells, dist, goal, top_m, env, t0, meta)
+    # connected components first (milliseconds): is the goal reachable at all?
+    labels, _ = ndimage.label(~cells.blocked, structure=np.ones((3, 3), dtype=bool))
+    labels = labels.reshape(-1)
+    if labels[src] != labels[dst]:
+        return _no_route(cells, labels == labels[src], goal, top_m, env, t0, meta)
+    # routes keep buffer_m from obstacles where such a route exists
+    buffer_m = max(cells.dx, cells.dy) if buffer_m is None else _check('buffer_m', buffer_m, 0.0)
+    if buffer_m > 0.0:
+        buffered = _cells(*args, buffer_m)
+        labels, _ = ndimage.label(~buffered.blocked, structure=np.ones((3, 3), dtype=bool))
+        labels = labels.reshape(-1)
+        if labels[src] == labels[dst]:
+            cells = buffered
+    a, b, length, cost = _edges(cells, weights, straight)
+    graph, edge_rows = _graph(n, a, b, cost)
+    base_weights = graph.data.copy()
+    _, pred = _search(graph, src)
 
     xmin, xmax, ymin, ymax = env.extent
     if corridor_m is None:
@@ -346,6 +389,8 @@ def find_routes(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_
     corridor_m = _check('corridor_m', corridor_m, 0.0, strict=True)
     band_cells = (max(1, round(corridor_m / cells.dy)), max(1, round(corridor_m / cells.dx)))
     gx, gy = cells.centres()
+    # altitude a straight leg must keep above each cell (buffered like the cells)
+    clear = np.where(cells.blocked, np.inf, cells.safe)
     routes, lengths, costs, bands = [], [], [], np.zeros((rows, cols), dtype=bool)
     factor = np.ones(n)
     chain = _trace(pred, dst)
@@ -356,8 +401,8 @@ def find_routes(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_
         if not routes or bands.reshape(-1)[chain].mean() < 0.5:
             route = np.column_stack([gx.reshape(-1)[chain], gy.reshape(-1)[chain],
                                      cells.altitude.reshape(-1)[chain]])
-            route = np.vstack([start, route[1:-1], goal]) if len(route) > 2 \
-                else np.vstack([start, goal])
+            route[0], route[-1] = start, goal
+            route = _pull(route, cells, clear, weights, straight)
             routes.append(route)
             lengths.append(float(np.linalg.norm(np.diff(route, axis=0), axis=1).sum()))
             costs.append(_chain_cost(cells, chain, weights, straight))
@@ -366,10 +411,60 @@ def find_routes(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_
         bands |= ndimage.maximum_filter(mask.reshape(rows, cols),
                                         size=(2 * band_cells[0] + 1, 2 * band_cells[1] + 1))
         factor[bands.reshape(-1)] *= 1.0 + penalty
-        _, pred = _search(n, a, b, cost * np.maximum(factor[a], factor[b]), src)
+        graph.data = base_weights * np.maximum(factor[edge_rows], factor[graph.indices])
+        _, pred = _search(graph, src)
         chain = _trace(pred, dst)
     return RouteResult(True, OK, '', None, tuple(routes), tuple(lengths), tuple(costs),
                        runtime_s=time.perf_counter() - t0, **meta)
+
+
+def _leg_cost(points, weights, straight_m, threat):
+    """Return the eq. 4 estimate of polyline legs ``points[..., k, :] -> [..., k + 1, :]``."""
+    length = np.linalg.norm(np.diff(points, axis=-2), axis=-1)
+    return (weights.fuel * weights.fuel_per_km * length / 1000.0
+            + weights.threat * 0.5 * (threat[..., 1:] + threat[..., :-1]) * length / straight_m)
+
+
+def _pull(route, cells, clear, weights, straight_m):
+    """
+    Shorten a grid route with straight legs that keep clear and cost no more (string pulling).
+
+    From each kept vertex, the farthest later vertex is taken whose straight leg stays
+    above ``clear`` everywhere (sampled every half cell) and whose eq. 4 estimate is not
+    above that of the grid cells it replaces.
+    """
+    n = len(route)
+    rows, cols = cells.shape
+    threat = cells.threat
+
+    def cell_values(points):
+        i = np.clip(np.floor((points[..., 0] - cells.x0) / cells.dx + 0.5), 0, cols - 1)
+        j = np.clip(np.floor((points[..., 1] - cells.y0) / cells.dy + 0.5), 0, rows - 1)
+        return clear[j.astype(np.intp), i.astype(np.intp)], \
+            threat[j.astype(np.intp), i.astype(np.intp)]
+
+    step = 0.5 * min(cells.dx, cells.dy)
+    _, p_route = cell_values(route)
+    cum = np.concatenate([[0.0], np.cumsum(_leg_cost(route, weights, straight_m, p_route))])
+    keep = [0]
+    while keep[-1] < n - 1:
+        i = keep[-1]
+        later = route[i + 1:]
+        span = float(np.linalg.norm(later[:, :2] - route[i, :2], axis=1).max())
+        t = np.linspace(0.0, 1.0, max(2, int(math.ceil(span / step)) + 1))
+        legs = route[i] + t[None, :, None] * (later[:, None, :] - route[i])   # (j, K, 3)
+        floor, p = cell_values(legs)
+        # every leg is sampled at the same parameters (at least every half cell); its end
+        # cells are free by construction (start and goal cells may sit below the floor)
+        ok = np.all(legs[:, 1:-1, 2] >= floor[:, 1:-1], axis=1)
+        p_mean = p.mean(1)
+        leg_3d = np.linalg.norm(later - route[i], axis=1)
+        cost = (weights.fuel * weights.fuel_per_km * leg_3d / 1000.0
+                + weights.threat * p_mean * leg_3d / straight_m)
+        ok &= cost <= cum[i + 1:] - cum[i] + 1e-9
+        ok[0] = True                                       # the next cell is always allowed
+        keep.append(i + 1 + int(np.nonzero(ok)[0].max()))
+    return route[keep]
 
 
 def _chain_cost(cells, chain, weights, straight_m):
@@ -384,10 +479,9 @@ def _chain_cost(cells, chain, weights, straight_m):
     return float(cost.sum())
 
 
-def _no_route(cells, dist, goal, top_m, env, t0, meta):
+def _no_route(cells, reach, goal, top_m, env, t0, meta):
     rows, cols = cells.shape
     gx, gy = cells.centres()
-    reach = np.isfinite(dist)
     d = np.hypot(gx.reshape(-1) - goal[0], gy.reshape(-1) - goal[1])
     d[~reach] = np.inf
     k = int(np.argmin(d))
