@@ -180,7 +180,10 @@ def test_plan_blocked_line_succeeds_and_is_verified():
     env = ridge_env()
     result = plan(env, START, GOAL, FAST)
     assert result.success, result.reason
-    assert result.code == 'OK' and result.nfev == 20 * 80 and result.nit == 80
+    # the default polish spends its evaluations on top of the optimizer's budget
+    assert 0 < result.polish_nfev <= FAST.polish_nfev
+    assert result.code == 'OK' and result.nfev == 20 * 80 + result.polish_nfev
+    assert result.nit == 80
     assert result.min_clearance_m >= 10.0
     assert result.length_m >= math.dist(START, GOAL)
     assert np.allclose(result.path[0], START) and np.allclose(result.path[-1], GOAL)
@@ -228,10 +231,15 @@ def test_unreachable_goal_is_a_failure_not_an_unsafe_success():
     heights = np.full((101, 101), 100.0)
     heights[:, 45:56] = 5000.0
     env = Environment.from_dem(Grid(heights, 0.0, 0.0, 100.0, 100.0))
-    result = plan(env, START, GOAL, FAST.replace(ceiling_m=3000.0, max_iter=30))
+    unseeded = FAST.replace(ceiling_m=3000.0, max_iter=30, seeding='none')
+    result = plan(env, START, GOAL, unseeded)
     assert not result.success
     assert result.code in ('TERRAIN_CLEARANCE', 'CEILING', 'NO_VALID_PATH')
     assert result.where is not None and 'no safe path' in result.reason
+    # the route stage (default) answers at once, before any evaluation, west of the wall
+    result = plan(env, START, GOAL, FAST.replace(ceiling_m=3000.0, max_iter=30))
+    assert not result.success and result.code == 'NO_ROUTE' and result.nfev == 0
+    assert result.reason.startswith('no route') and result.where[0] < 4500.0
 
 
 def test_stop_event_and_time_budget():

@@ -1,7 +1,7 @@
 # Copyright 2026 agwo_planner contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-The grey wolf family: GWO, GWO_1, NGWO and AGWO_1/2/3 as data.
+The grey wolf family: GWO, GWO_1, NGWO, AGWO_1/2/3 and our AGWO_2R as data.
 
 One engine, :class:`GreyWolfOptimizer`, runs every variant.  A variant is a
 :class:`GwoVariant`: a convergence-factor schedule and a leader weighting (small
@@ -109,6 +109,11 @@ def a_linear(t, max_iter, lam, flags):
 def a_log_lambda(t, max_iter, lam, flags):
     """Return the adaptive factor a = 2 - lg(1 + 6 lambda t / T) of AGWO (eq. 21)."""
     return 2.0 - math.log10(1.0 + 6.0 * lam * t / max_iter)
+
+
+def a_refine(t, max_iter, lam, flags):
+    """Return a = 1 - t / T: half of GWO's linear factor, |A| <= 1, for seeded refinement."""
+    return 1.0 - t / max_iter
 
 
 def a_exponential(t, max_iter, lam, flags):
@@ -260,6 +265,14 @@ GWO_VARIANTS = {
         'agwo3', 'AGWO_3', a_log_lambda, w_centrifugal, _REF_AGWO + ', eqs. 18-30',
         'Corrected: eq. 21 schedule, weighted average without /3, guard for 0/0.  Paper '
         'preset: /3 (B1), NaN on 0/0 (B3).  Both keep a >= 1.155 (B4, the formula of the paper).',
+        {**_FAITHFUL_BASE, 'div3_bug': True}),
+    'agwo2r': GwoVariant(
+        'agwo2r', 'AGWO_2R', a_refine, w_centrifugal, _REF_AGWO + ', eqs. 22-30',
+        'Ours, not in the paper: AGWO_2 (adaptive leader weights of eqs. 22-30, without /3, '
+        'guard for 0/0) with a = 1 - t/T instead of 2 - 2t/T, so |A| <= 1 and the pack '
+        'refines around its leaders instead of exploring: the planner default after '
+        'route seeding, where the corridors already supply the basins.  The paper preset '
+        'switches on the same defect flags as AGWO_2 except B2 (its schedule is ours).',
         {**_FAITHFUL_BASE, 'div3_bug': True}),
 }
 

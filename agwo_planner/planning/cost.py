@@ -67,6 +67,31 @@ def dilated_terrain(grid, radius):
     return dilated
 
 
+def guard_radius(start, goal, n_samples):
+    """
+    Return the horizontal radius within which the search measures the highest terrain.
+
+    Between two samples the path stays within half a sample spacing of one of them; the
+    spacing is taken as 1.5 times the straight start-goal distance over the sample count.
+
+    Parameters
+    ----------
+    start, goal : array_like
+        End points ``(x, y, z)``.
+    n_samples : int
+        Samples per path during the search.
+
+    Returns
+    -------
+    float
+        The radius in metres.
+
+    """
+    straight = float(np.linalg.norm(np.asarray(goal, dtype=float)[:2]
+                                    - np.asarray(start, dtype=float)[:2]))
+    return 0.5 * 1.5 * straight / max(int(n_samples) - 1, 1)
+
+
 # Index of the entries of the per-path breakdown returned by PathCost.breakdown().
 TOTAL, FUEL, THREAT, PENALTY, LENGTH = range(5)
 
@@ -285,8 +310,7 @@ class PathCost:
         # so the search measures clearance against the terrain maximum within that radius
         # and keeps samples that far inside the map: what the search accepts, the dense
         # verification nearly always accepts too.
-        straight = float(np.linalg.norm(encoding.goal[:2] - encoding.start[:2]))
-        self.guard_radius = 0.5 * 1.5 * straight / max(self.n_samples - 1, 1)
+        self.guard_radius = guard_radius(encoding.start, encoding.goal, self.n_samples)
         search = dilated_terrain(grid, self.guard_radius)
         self._grid = (search.heights, search.x0, search.y0, search.dx, search.dy)
         xmin, xmax, ymin, ymax = grid.extent

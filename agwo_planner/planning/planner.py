@@ -19,15 +19,28 @@ from typing import Optional
 
 from agwo_planner.optim.base import check_int, run, STATUS_CANCELLED
 from agwo_planner.optim.registry import canonical_name, make_optimizer, REGISTRY
-from agwo_planner.planning.cost import (CostWeights, FUEL, LENGTH, Limits, PathCost, PENALTY,
-                                        THREAT, TOTAL)
+from agwo_planner.planning.cost import (CostWeights, FUEL, guard_radius, LENGTH, Limits, PathCost,
+                                        PENALTY, THREAT, TOTAL)
 from agwo_planner.planning.encoding import ENCODINGS, PathEncoding, sample_spline
+from agwo_planner.planning.route import DEFAULT_MAX_CELLS, find_routes, MAX_CELLS, NO_ROUTE
 from agwo_planner.planning.verify import (check_endpoint, INVALID_PATH, OK, verify_path)
 import numpy as np
+from scipy.optimize import minimize
 
 CANCELLED = 'CANCELLED'
 TIMEOUT = 'TIMEOUT'
 NO_VALID_PATH = 'NO_VALID_PATH'
+
+#: Population initialisation: from the route stage's corridors, or none (the paper's method).
+SEEDINGS = ('route', 'none')
+#: Encodings a config may name; ``auto`` = ``stations``, or ``free3d`` for a route that turns back.
+ENCODING_CHOICES = ('auto',) + ENCODINGS
+#: Local polish of the best candidate; ``auto`` = ``powell`` with route seeding, else ``off``.
+POLISHES = ('auto', 'powell', 'off')
+#: Most waypoints the route's shape may ask for (more come only from ``n_waypoints``).
+MAX_ROUTE_WAYPOINTS = 32
+#: Heading change along a route that earns one more waypoint, in degrees.
+TURN_PER_WAYPOINT_DEG = 22.5
 
 
 @dataclass(frozen=True)
@@ -38,7 +51,7 @@ class PlannerConfig:
     Attributes
     ----------
     algorithm : str
-        Registered optimizer name (default ``agwo3``).
+        Registered optimizer name (default ``agwo2r``, see Notes; the paper's is ``agwo3``).
     preset : str
         ``corrected`` (default) or ``paper`` for the GWO family.
     pop_size : int
@@ -52,9 +65,13 @@ class PlannerConfig:
     max_nfev : int, optional
         Evaluation budget.
     n_waypoints : int
-        Free waypoints of the encoding.
+        Free waypoints of the encoding; with route seeding the least number, raised to one
+        per ``TURN_PER_WAYPOINT_DEG`` of heading change along the best route (at most
+        ``MAX_ROUTE_WAYPOINTS`` from the route's shape).
     encoding : str
-        ``stations`` (default) or ``free3d``.
+        ``auto`` (default: ``stations``, unless route seeding finds a best route that
+        turns back along the start-goal axis, e.g. around a wall: then ``free3d``, which
+        can represent it), ``stations`` or ``free3d``.
     fuel_weight, threat_weight, fuel_per_km : float
         delta_f, delta_t and c1 of eqs. 4-5 (paper: 1, 10, 1 per km).
     d_t_min, d_t_max : float
@@ -71,10 +88,33 @@ class PlannerConfig:
         Extra search rounds with denser samples if no candidate verifies.
     z_margin_m : float
         Waypoint altitudes range up to the highest terrain plus ``d_t_max`` plus this.
+    seeding : str
+        ``route`` (default): run the route stage (:mod:`agwo_planner.planning.route`) first;
+        answer ``NO_ROUTE`` at once when the goal is cut off, else start ``seed_share`` of the
+        population from its corridors (perturbed), the rest at random.  ``none``: the
+        paper's unseeded method, bit for bit the planner before the route stage (use it,
+        with ``encoding='auto'`` and ``polish='auto'``, to reproduce earlier results).
+    n_routes : int
+        Distinct corridors the route stage looks for (default 3).
+    route_cells : int
+        Largest number of coarse cells of the route stage (default 40 000, at most 1e6).
+    seed_share : float
+        Share of the population started from the corridors, in (0, 1] (default 0.5).
+    polish : str
+        ``auto`` (default: ``powell`` with route seeding, ``off`` without), ``powell``
+        (a bounded scipy Powell search from the best candidate after the optimizer,
+        within ``polish_nfev`` evaluations, on the same cost) or ``off``.
+    polish_nfev : int
+        Evaluation budget of the polish (counted in ``nfev``).
+
+    Notes
+    -----
+    Product default: ``agwo3`` (corrected preset) with route seeding, the ``free3d``
+    encoding and a Powell polish.  The paper presets stay selectable unchanged.
 
     """
 
-    algorithm: str = 'agwo3'
+    algorithm: str = 'agwo2r'
     preset: str = 'corrected'
     pop_size: int = 30
     max_iter: int = 500
@@ -82,7 +122,7 @@ class PlannerConfig:
     time_budget_s: Optional[float] = None
     max_nfev: Optional[int] = None
     n_waypoints: int = 8
-    encoding: str = 'stations'
+    encoding: str = 'auto'
     fuel_weight: float = 1.0
     threat_weight: float = 10.0
     fuel_per_km: float = 1.0
@@ -97,14 +137,33 @@ class PlannerConfig:
     candidates_to_verify: int = 8
     repair_rounds: int = 1
     z_margin_m: float = 200.0
+    seeding: str = 'route'
+    n_routes: int = 3
+    route_cells: int = DEFAULT_MAX_CELLS
+    seed_share: float = 0.5
+    polish: str = 'auto'
+    polish_nfev: int = 1000
 
     def __post_init__(self):
         """Validate every field; raise ValueError naming the first bad one."""
         canonical_name(self.algorithm)
         if self.preset not in ('corrected', 'paper'):
             raise ValueError(f"preset must be 'corrected' or 'paper', got {self.preset!r}")
-        if self.encoding not in ENCODINGS:
-            raise ValueError(f'encoding must be one of {ENCODINGS}, got {self.encoding!r}')
+        if self.encoding not in ENCODING_CHOICES:
+            raise ValueError(f'encoding must be one of {ENCODING_CHOICES}, got '
+                             f'{self.encoding!r}')
+        if self.seeding not in SEEDINGS:
+            raise ValueError(f'seeding must be one of {SEEDINGS}, got {self.seeding!r}')
+        if self.polish not in POLISHES:
+            raise ValueError(f'polish must be one of {POLISHES}, got {self.polish!r}')
+        check_int('n_routes', self.n_routes, 1)
+        check_int('route_cells', self.route_cells, 1)
+        if self.route_cells > MAX_CELLS:
+            raise ValueError(f'route_cells must be <= {MAX_CELLS}, got {self.route_cells}')
+        check_int('polish_nfev', self.polish_nfev, 1)
+        _check_number('seed_share', self.seed_share, minimum=0.0, strict=True)
+        if self.seed_share > 1.0:
+            raise ValueError(f'seed_share must be <= 1, got {self.seed_share}')
         check_int('pop_size', self.pop_size, 4)
         check_int('max_iter', self.max_iter, 1)
         check_int('n_waypoints', self.n_waypoints, 1)
@@ -132,6 +191,18 @@ class PlannerConfig:
                 _check_number(name, value, minimum=0.0, strict=True)
                 if value > 180.0:
                     raise ValueError(f'{name} must be <= 180 degrees, got {value}')
+
+    @property
+    def resolved_encoding(self):
+        """Return the encoding without a route (``auto`` = ``stations``)."""
+        return 'stations' if self.encoding == 'auto' else self.encoding
+
+    @property
+    def resolved_polish(self):
+        """Return True when the best candidate is polished (``auto`` resolved)."""
+        if self.polish == 'auto':
+            return self.seeding == 'route'
+        return self.polish == 'powell'
 
     @property
     def limits(self):
@@ -223,6 +294,11 @@ class PlanResult:
         Best-so-far objective per iteration (the convergence curve of Fig. 9).
     verification : dict
         Statistics of the dense check (samples, spacing, climb and turn maxima).
+    polish_nfev : int
+        Evaluations of the polish (included in ``nfev``; 0 without a polish).
+    route : dict
+        Statistics of the route stage (empty when ``seeding='none'``): corridors found,
+        their lengths, the coarse cell size and grid shape, and its run time.
 
     """
 
@@ -243,6 +319,8 @@ class PlanResult:
     seed: Optional[int] = None
     history: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
     verification: dict = field(default_factory=dict)
+    route: dict = field(default_factory=dict)
+    polish_nfev: int = 0
 
     def to_dict(self, include_path=True):
         """
@@ -269,8 +347,10 @@ class PlanResult:
             'waypoints': np.asarray(self.waypoints).tolist(),
             'runtime_s': float(self.runtime_s), 'nit': int(self.nit), 'nfev': int(self.nfev),
             'algorithm': self.algorithm, 'preset': self.preset, 'seed': self.seed,
-            'verification': self.verification,
+            'verification': self.verification, 'polish_nfev': int(self.polish_nfev),
         }
+        if self.route:
+            out['route'] = self.route
         if not self.success:
             out['reason'] = self.reason
             out['where'] = None if self.where is None else [float(v) for v in self.where]
@@ -376,14 +456,33 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
             return _failed(NO_VALID_PATH, f'ceiling_m {config.ceiling_m} m leaves no altitude '
                            f'above the lowest terrain plus d_t_min ({z_low:.1f} m)', None, t0,
                            **base)
-    encoding = PathEncoding.build(config.encoding, start, goal, config.n_waypoints, env.extent,
+    route, route_stats = None, {}
+    if config.seeding == 'route':
+        # route stage: corridors on a coarse grid, or NO_ROUTE in milliseconds
+        route = find_routes(env, start, goal, top_m=z_high, d_t_min=config.d_t_min,
+                            d_t_max=config.d_t_max, margin_m=config.search_margin_m,
+                            weights=config.weights, n_routes=config.n_routes,
+                            max_cells=config.route_cells,
+                            buffer_m=guard_radius(start, goal, config.search_samples))
+        route_stats = _route_stats(route)
+        base['route'] = route_stats
+        if not route.ok:
+            return _failed(NO_ROUTE, route.reason, route.where, t0, **base)
+    n_waypoints = config.n_waypoints if route is None else route_waypoints(
+        route.routes[0], config.n_waypoints, 3.0 * max(route.cell_m))
+    kind = config.resolved_encoding
+    if route is not None and config.encoding == 'auto':
+        kind = 'stations' if _monotone(route.routes[0], start, goal) else 'free3d'
+    encoding = PathEncoding.build(kind, start, goal, n_waypoints, env.extent,
                                   (z_low, z_high), margin=0.0)
     rng = np.random.default_rng(seed)
     x0 = None
     if warm_start is not None:
         x0 = encoding.encode(warm_start)
+    if route is not None:
+        x0 = _route_seeds(encoding, route.routes, x0, config, rng)
 
-    nit = nfev = 0
+    nit = nfev = polish_nfev = 0
     history = []
     archive = _Archive(config.candidates_to_verify)
     samples, margin = config.search_samples, config.search_margin_m
@@ -422,8 +521,20 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
             return _failed(CANCELLED, 'plan cancelled', None, t0, nit=nit, nfev=nfev,
                            history=np.array(history), **base)
         archive = round_archive
+        candidates = archive.x
+        if config.resolved_polish and len(archive.x):
+            budget = config.polish_nfev
+            if config.max_nfev is not None:
+                budget = min(budget, config.max_nfev - nfev)
+            if budget > 0 and (config.time_budget_s is None
+                               or time.perf_counter() - t0 < config.time_budget_s):
+                x_polished, f_polished, used = polish(cost, archive.x[0], budget)
+                nfev += used
+                polish_nfev += used
+                if f_polished < archive.f[0]:
+                    candidates = np.vstack([x_polished[None], archive.x])
         best = None
-        for x in archive.x:
+        for x in candidates:
             knots = encoding.decode(x[None])[0]
             dense = sample_spline(knots, 0.5 * env.terrain.cell_size)
             report = verify_path(env, dense, d_t_min=config.d_t_min, limits=config.limits,
@@ -441,7 +552,8 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
                  'objective': parts[TOTAL], 'search_length_m': parts[LENGTH]},
                 report.length_m, report.min_clearance_m, nit, nfev,
                 time.perf_counter() - t0, history=np.array(history),
-                verification=_verification_stats(report, round_index), **base)
+                verification=_verification_stats(report, round_index),
+                polish_nfev=polish_nfev, **base)
         samples, margin = samples * 2, margin * 2 + config.d_t_min
         if stop_event.is_set():
             return _failed(CANCELLED, 'plan cancelled', None, t0, nit=nit, nfev=nfev,
@@ -455,6 +567,104 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
                    f'{report.reason}', report.where, t0, nit=nit, nfev=nfev,
                    history=np.array(history), min_clearance_m=report.min_clearance_m,
                    verification=_verification_stats(report, rounds - 1), **base)
+
+
+def _route_stats(route):
+    return {'code': route.code, 'n_routes': len(route.routes),
+            'lengths_m': [float(v) for v in route.lengths],
+            'cell_m': [float(v) for v in route.cell_m], 'shape': [int(v) for v in route.shape],
+            'runtime_s': float(route.runtime_s)}
+
+
+def route_waypoints(route, n_min, spacing):
+    """
+    Return the number of waypoints a route's shape asks for.
+
+    One waypoint per ``TURN_PER_WAYPOINT_DEG`` of horizontal heading change along the
+    route (resampled every ``spacing`` metres, which irons out the 45-degree steps of the
+    grid), at most :data:`MAX_ROUTE_WAYPOINTS`, at least ``n_min``.
+
+    Parameters
+    ----------
+    route : numpy.ndarray
+        Route polyline, shape ``(m, 3)``.
+    n_min : int
+        Least number of waypoints (``PlannerConfig.n_waypoints``).
+    spacing : float
+        Resampling distance in metres (> 0).
+
+    Returns
+    -------
+    int
+        The number of waypoints.
+
+    """
+    xy = np.asarray(route, dtype=float)[:, :2]
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
+    n = max(3, int(arc[-1] / spacing) + 1)
+    s = np.linspace(0.0, arc[-1], n)
+    pts = np.column_stack([np.interp(s, arc, xy[:, 0]), np.interp(s, arc, xy[:, 1])])
+    heading = np.unwrap(np.arctan2(*np.diff(pts, axis=0).T[::-1]))
+    turn = float(np.degrees(np.abs(np.diff(heading)).sum()))
+    wanted = min(MAX_ROUTE_WAYPOINTS, int(math.ceil(turn / TURN_PER_WAYPOINT_DEG)))
+    return max(int(n_min), wanted)
+
+
+def _monotone(route, start, goal):
+    """Return True when a route advances along the start-goal axis at every vertex."""
+    axis = goal[:2] - start[:2]
+    s = (np.asarray(route)[:, :2] - start[:2]) @ axis / (axis @ axis)
+    return bool(np.all(np.diff(s) > 0.0))
+
+
+def _route_seeds(encoding, routes, x0, config, rng):
+    """Return the seeded rows: warm start, each corridor, then perturbed corridors."""
+    rows = [] if x0 is None else [np.atleast_2d(x0)]
+    rows.append(np.array([encoding.encode(r) for r in routes]))
+    seeds = np.vstack(rows)
+    share = int(round(config.seed_share * config.pop_size))
+    n_seed = max(len(seeds), min(config.pop_size, share))
+    lower, upper = encoding.bounds[:, 0], encoding.bounds[:, 1]
+    if n_seed > len(seeds):
+        # perturbed copies of the corridors: 2 % of the box per coordinate
+        base = np.resize(np.arange(len(seeds) - len(routes), len(seeds)), n_seed - len(seeds))
+        noise = rng.normal(0.0, 0.02, (len(base), encoding.n_dim)) * (upper - lower)
+        seeds = np.vstack([seeds, np.clip(seeds[base] + noise, lower, upper)])
+    return seeds[:config.pop_size]
+
+
+def polish(cost, x, max_nfev):
+    """
+    Polish a decision vector with a bounded Powell search (scipy) on the same cost.
+
+    Parameters
+    ----------
+    cost : PathCost
+        The vectorized cost.
+    x : numpy.ndarray
+        Start, shape ``(n_dim,)``.
+    max_nfev : int
+        Evaluation budget.
+
+    Returns
+    -------
+    tuple
+        ``(x, f, nfev)``: the best vector found, its cost and the evaluations used.
+
+    """
+    bounds = cost.encoding.bounds
+    lower, width = bounds[:, 0], np.maximum(bounds[:, 1] - bounds[:, 0], 1e-12)
+    count = [0]
+
+    def scaled(u):
+        count[0] += 1
+        return float(cost((lower + u * width)[None])[0])
+
+    # unit-cube coordinates: one Powell tolerance for metres of any magnitude
+    res = minimize(scaled, (x - lower) / width, method='Powell',
+                   bounds=[(0.0, 1.0)] * len(x),
+                   options={'maxfev': int(max_nfev), 'xtol': 1e-4, 'ftol': 1e-6})
+    return lower + np.clip(res.x, 0.0, 1.0) * width, float(res.fun), count[0]
 
 
 def _verification_stats(report, round_index):
