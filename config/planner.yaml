@@ -52,15 +52,15 @@ agwo_planner:
       z_max: []
 
     # --- planner (PlannerConfig)
-    algorithm: agwo3
+    algorithm: agwo2r               # product default; agwo3 is the paper's AGWO
     preset: corrected
     pop_size: 30
     max_iter: 500
     seed: -1
     time_budget_s: 10.0
     max_nfev: 0
-    n_waypoints: 8
-    encoding: stations
+    n_waypoints: 0                  # 0 = from the route's shape (8 with seeding: none)
+    encoding: auto                  # auto | stations | free3d
     fuel_weight: 1.0
     threat_weight: 10.0
     fuel_per_km: 1.0
@@ -75,3 +75,9 @@ agwo_planner:
     candidates_to_verify: 8
     repair_rounds: 1
     z_margin_m: 200.0
+    seeding: route                  # route (corridors, NO_ROUTE at once) | none (paper)
+    n_routes: 3
+    route_cells: 40000
+    seed_share: 0.5
+    polish: auto                    # auto | powell | off
+    polish_nfev: 1000

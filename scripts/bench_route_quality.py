@@ -8,12 +8,14 @@ Christmas DEM needs ``AGWO_DATA_DIR``), both configurations plan ``--runs``
 seeds with the scenario's budget, limits and weights:
 
 * ``old``: the scenario's own optimizer settings with ``seeding='none'``
-  (agwo3, corrected, stations encoding: the planner before the route stage);
+  (agwo3, corrected, stations encoding, 8 waypoints: the planner before the
+  route stage);
 * ``new``: the product defaults of :class:`PlannerConfig` for the algorithm,
   preset, encoding, seeding and polish (the scenario's budget kept).
 
 Reported: median fitness / best known, verified count, the median whole-plan
-time of each and their ratio new/old.  The best known value of the paper
+time of each and their ratio new/old (the two configurations alternate seed by
+seed, so that machine load affects both alike).  The best known value of the paper
 scenario is 21.1475 (CMA-ES with restarts at 20x the budget and DE 30 x 10000
 agree); for other scenarios it is the best verified fitness among all runs here
 and ``--reference-runs`` long runs (scipy differential evolution, 30 x
@@ -53,17 +55,21 @@ def _configs(scenario, new_options):
     return old, new.replace(**new_options)
 
 
-def _runs(scenario, config, runs):
+def _runs(scenario, configs, runs):
+    """Plan every seed with each config in turn (interleaved: machine load hits both)."""
     env = scenario.environment
-    out = {'fitness': [], 'success': [], 'time_s': [], 'nfev': [], 'code': [], 'n_waypoints': []}
+    keys = ('fitness', 'success', 'time_s', 'nfev', 'code', 'n_waypoints')
+    out = {label: {k: [] for k in keys} for label in configs}
     for seed in range(runs):
-        result = plan(env, scenario.start, scenario.goal, config.replace(seed=seed))
-        out['fitness'].append(result.cost.get('total') if result.success else None)
-        out['success'].append(bool(result.success))
-        out['time_s'].append(result.runtime_s)
-        out['nfev'].append(result.nfev)
-        out['code'].append(result.code)
-        out['n_waypoints'].append(max(0, len(result.waypoints) - 2))
+        for label, config in configs.items():
+            result = plan(env, scenario.start, scenario.goal, config.replace(seed=seed))
+            row = out[label]
+            row['fitness'].append(result.cost.get('total') if result.success else None)
+            row['success'].append(bool(result.success))
+            row['time_s'].append(result.runtime_s)
+            row['nfev'].append(result.nfev)
+            row['code'].append(result.code)
+            row['n_waypoints'].append(max(0, len(result.waypoints) - 2))
     return out
 
 
@@ -135,7 +141,8 @@ def _extras(runs):
     route = find_routes(wall, start, goal, top_m=100.0, d_t_min=1.0, d_t_max=5.0,
                         margin_m=0.5)
     rows = []
-    for label, cfg in (('old', config.replace(seeding='none')), ('new', config)):
+    unseeded = config.replace(seeding='none', algorithm='agwo3', encoding='stations')
+    for label, cfg in (('old', unseeded), ('new', config)):
         res = [plan(wall, start, goal, cfg.replace(seed=s)) for s in range(runs)]
         lengths = [r.length_m for r in res if r.success]
         rows.append({'config': label, 'verified': sum(r.success for r in res), 'runs': runs,
@@ -181,7 +188,7 @@ def main():
         old, new = _configs(scenario, json.loads(args.new_options))
         plan(scenario.environment, scenario.start, scenario.goal,
              new.replace(max_iter=2, seed=0))                                # JIT warm-up
-        results = {'old': _runs(scenario, old, args.runs), 'new': _runs(scenario, new, args.runs)}
+        results = _runs(scenario, {'old': old, 'new': new}, args.runs)
         if scenario.name == 'paper':
             best, how = PAPER_BEST_KNOWN, 'CMA-ES with restarts (20x budget) and DE 30 x 10000'
         else:
@@ -203,6 +210,8 @@ def main():
                             'n_waypoints': sorted(set(res['n_waypoints'])),
                             'codes': sorted(set(res['code'])), 'fitness': res['fitness']}
         entry['time_ratio_new_old'] = entry['new']['median_time_s'] / entry['old']['median_time_s']
+        entry['median_per_seed_time_ratio'] = float(np.median(
+            np.array(results['new']['time_s']) / np.array(results['old']['time_s'])))
         report['scenarios'][scenario.name] = entry
     if args.extras:
         report['extras'] = _extras(min(args.runs, 7))

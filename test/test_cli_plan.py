@@ -21,7 +21,9 @@ def test_paper_scenario_plans_a_verified_path(tmp_path, capsys):
     assert rc == 0
     doc = json.loads(out.read_text())
     assert doc['success'] and doc['code'] == 'OK' and doc['algorithm'] == 'agwo3'
-    assert doc['nfev'] == 30 * 500 and doc['nit'] == 500
+    # route seeding (default): the polish spends evaluations on top of the 30 x 500
+    assert doc['nfev'] == 30 * 500 + doc['polish_nfev'] and doc['nit'] == 500
+    assert doc['route']['code'] == 'OK' and doc['route']['n_routes'] >= 1
     # fitness of the magnitude of the paper's Table 5 (about 21-35)
     assert 21.0 <= doc['cost']['total'] <= 35.0
     assert doc['cost']['total'] == pytest.approx(doc['cost']['fuel'] + doc['cost']['threat'])
@@ -127,3 +129,25 @@ def test_mission_waypoints_of_a_dem_plan_are_exact_in_the_raster_crs(tmp_path):
     for row in waypoints:
         x, y = georef.geo_to_local(float(row[8]), float(row[9]))
         assert np.hypot(path[:, 0] - x, path[:, 1] - y).min() < 0.05
+
+
+def test_plan_help_states_the_planner_defaults(capsys):
+    from agwo_planner.planning.planner import PlannerConfig
+    from agwo_planner.planning.route import MAX_CELLS
+    with pytest.raises(SystemExit):
+        main(['plan', '--help'])
+    text = ' '.join(capsys.readouterr().out.split())
+    d = PlannerConfig()
+    for phrase in (f'default {d.algorithm};', f'default {d.encoding}:', f'default {d.seeding}:',
+                   f'(default {d.n_routes})', f'(default {d.route_cells}, at most {MAX_CELLS})',
+                   f'default {d.polish}:', f'(default {d.polish_nfev})'):
+        assert phrase in text
+
+
+def test_plan_seeding_none_is_the_old_planner(tmp_path):
+    out = tmp_path / 'plan.json'
+    rc = main(['plan', '--seed', '3', '--seeding', 'none', '--iters', '60', '--quiet',
+               '--json', str(out)])
+    doc = json.loads(out.read_text())
+    assert rc in (0, 1) and doc['nfev'] == 30 * 60 and doc['polish_nfev'] == 0
+    assert 'route' not in doc and len(doc['waypoints']) == 8 + 2

@@ -13,6 +13,9 @@ import sys
 EXIT_OK = 0
 EXIT_NO_PATH = 1
 EXIT_BAD_INPUT = 2
+# PlannerConfig field <- argparse destination of the route-stage flags (agwo demo has none)
+_ROUTE_FLAGS = (('seeding', 'seeding'), ('n_routes', 'routes'), ('route_cells', 'route_cells'),
+                ('polish', 'polish'), ('polish_nfev', 'polish_nfev'))
 
 
 def add_parser(subparsers):
@@ -56,13 +59,33 @@ def add_plan_arguments(parser):
     source.add_argument('--h-min', type=float, default=0.0,
                         help='minimum flight altitude H_min added to the DEM (eq. 1), metres')
     opt = parser.add_argument_group('optimizer')
-    opt.add_argument('--algorithm', help='registered optimizer (default agwo3)')
+    # the defaults below are PlannerConfig's (test_cli_plan checks them); the planner
+    # itself is imported only when a plan runs, to keep 'agwo --help' fast
+    opt.add_argument('--algorithm', help='registered optimizer (default agwo2r; '
+                     'a scenario file may name its own, the packaged ones name agwo3)')
     opt.add_argument('--preset', choices=('corrected', 'paper'), help='GWO-family preset')
     opt.add_argument('--seed', type=int, help='random seed (default: drawn and reported)')
     opt.add_argument('--iters', type=int, help='iterations (paper: 500)')
     opt.add_argument('--pop', type=int, help='population size (paper: 30)')
-    opt.add_argument('--waypoints', type=int, help='free waypoints of the encoding')
-    opt.add_argument('--encoding', choices=('stations', 'free3d'), help='path encoding')
+    opt.add_argument('--waypoints', type=int,
+                     help='free waypoints of the encoding (default: from the route shape, '
+                          '4-32; 8 with --seeding none)')
+    opt.add_argument('--encoding', choices=('auto', 'stations', 'free3d'),
+                     help='path encoding (default auto: stations, or free3d '
+                          'when the route turns back)')
+    opt.add_argument('--seeding', choices=('route', 'none'),
+                     help='population start (default route: corridors of the '
+                          'route stage; none: the unseeded method of the paper)')
+    opt.add_argument('--routes', type=int, metavar='N',
+                     help='corridors of the route stage (default 3)')
+    opt.add_argument('--route-cells', type=int, metavar='N',
+                     help='largest coarse grid of the route stage in cells (default '
+                          '40000, at most 1000000)')
+    opt.add_argument('--polish', choices=('auto', 'powell', 'off'),
+                     help='local polish of the best candidate (default auto: '
+                          'powell with route seeding, off without)')
+    opt.add_argument('--polish-nfev', type=int, metavar='N',
+                     help='evaluation budget of the polish (default 1000)')
     opt.add_argument('--time-budget', type=float, metavar='S', help='wall-clock budget')
     out = parser.add_argument_group('output')
     out.add_argument('--json', metavar='FILE', help='write the PlanResult as JSON')
@@ -149,7 +172,8 @@ def load_problem(args):
     for key, value in (('algorithm', args.algorithm), ('preset', args.preset),
                        ('seed', args.seed), ('max_iter', args.iters), ('pop_size', args.pop),
                        ('n_waypoints', args.waypoints), ('encoding', args.encoding),
-                       ('time_budget_s', args.time_budget)):
+                       ('time_budget_s', args.time_budget)) + tuple(
+            (field, getattr(args, flag, None)) for field, flag in _ROUTE_FLAGS):
         if value is not None:
             options[key] = value
     return env, start, goal, options, source

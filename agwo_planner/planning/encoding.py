@@ -28,6 +28,8 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 ENCODINGS = ('stations', 'free3d')
+#: Waypoints of an encoding when none are asked for (the planner's unseeded default).
+DEFAULT_WAYPOINTS = 8
 
 
 def spline_basis(n_knots, samples):
@@ -169,11 +171,12 @@ class PathEncoding:
         Parameters
         ----------
         kind : str
-            ``'stations'`` or ``'free3d'``.
+            ``'stations'`` or ``'free3d'``; ``'auto'`` (the planner's default, resolved
+            there from the route) means ``'stations'`` here.
         start, goal : array_like
             End points ``(x, y, z)`` in metres.
-        n_waypoints : int
-            Number of free waypoints (>= 1).
+        n_waypoints : int or None
+            Number of free waypoints (>= 1); None means :data:`DEFAULT_WAYPOINTS`.
         extent : tuple
             ``(xmin, xmax, ymin, ymax)`` of the map.
         z_range : tuple
@@ -192,6 +195,8 @@ class PathEncoding:
             On an unknown kind, too few waypoints or an empty altitude range.
 
         """
+        kind = 'stations' if kind == 'auto' else kind
+        n_waypoints = DEFAULT_WAYPOINTS if n_waypoints is None else n_waypoints
         if kind not in ENCODINGS:
             raise ValueError(f'encoding must be one of {ENCODINGS}, got {kind!r}')
         if isinstance(n_waypoints, bool) or not isinstance(n_waypoints, (int, np.integer)) \

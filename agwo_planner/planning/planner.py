@@ -21,7 +21,8 @@ from agwo_planner.optim.base import check_int, run, STATUS_CANCELLED
 from agwo_planner.optim.registry import canonical_name, make_optimizer, REGISTRY
 from agwo_planner.planning.cost import (CostWeights, FUEL, guard_radius, LENGTH, Limits, PathCost,
                                         PENALTY, THREAT, TOTAL)
-from agwo_planner.planning.encoding import ENCODINGS, PathEncoding, sample_spline
+from agwo_planner.planning.encoding import (DEFAULT_WAYPOINTS, ENCODINGS, PathEncoding,
+                                            sample_spline)
 from agwo_planner.planning.route import DEFAULT_MAX_CELLS, find_routes, MAX_CELLS, NO_ROUTE
 from agwo_planner.planning.verify import (check_endpoint, INVALID_PATH, OK, verify_path)
 import numpy as np
@@ -37,7 +38,8 @@ SEEDINGS = ('route', 'none')
 ENCODING_CHOICES = ('auto',) + ENCODINGS
 #: Local polish of the best candidate; ``auto`` = ``powell`` with route seeding, else ``off``.
 POLISHES = ('auto', 'powell', 'off')
-#: Most waypoints the route's shape may ask for (more come only from ``n_waypoints``).
+#: Fewest and most waypoints the route's shape may ask for (``n_waypoints=None``).
+MIN_ROUTE_WAYPOINTS = 4
 MAX_ROUTE_WAYPOINTS = 32
 #: Heading change along a route that earns one more waypoint, in degrees.
 TURN_PER_WAYPOINT_DEG = 22.5
@@ -64,10 +66,11 @@ class PlannerConfig:
         Wall-clock budget of the whole plan (search and verification).
     max_nfev : int, optional
         Evaluation budget.
-    n_waypoints : int
-        Free waypoints of the encoding; with route seeding the least number, raised to one
-        per ``TURN_PER_WAYPOINT_DEG`` of heading change along the best route (at most
-        ``MAX_ROUTE_WAYPOINTS`` from the route's shape).
+    n_waypoints : int, optional
+        Free waypoints of the encoding.  None (default): 8 without route seeding; with it,
+        one per ``TURN_PER_WAYPOINT_DEG`` (22.5) degrees of heading change along the best
+        route, clamped to [``MIN_ROUTE_WAYPOINTS``, ``MAX_ROUTE_WAYPOINTS``] = [4, 32]
+        (the paper scenario gets 6).  A number is used as it is.
     encoding : str
         ``auto`` (default: ``stations``, unless route seeding finds a best route that
         turns back along the start-goal axis, e.g. around a wall: then ``free3d``, which
@@ -121,7 +124,7 @@ class PlannerConfig:
     seed: Optional[int] = None
     time_budget_s: Optional[float] = None
     max_nfev: Optional[int] = None
-    n_waypoints: int = 8
+    n_waypoints: Optional[int] = None
     encoding: str = 'auto'
     fuel_weight: float = 1.0
     threat_weight: float = 10.0
@@ -166,7 +169,8 @@ class PlannerConfig:
             raise ValueError(f'seed_share must be <= 1, got {self.seed_share}')
         check_int('pop_size', self.pop_size, 4)
         check_int('max_iter', self.max_iter, 1)
-        check_int('n_waypoints', self.n_waypoints, 1)
+        if self.n_waypoints is not None:
+            check_int('n_waypoints', self.n_waypoints, 1)
         check_int('search_samples', self.search_samples, 8)
         check_int('candidates_to_verify', self.candidates_to_verify, 1)
         check_int('repair_rounds', self.repair_rounds, 0)
@@ -196,13 +200,6 @@ class PlannerConfig:
     def resolved_encoding(self):
         """Return the encoding without a route (``auto`` = ``stations``)."""
         return 'stations' if self.encoding == 'auto' else self.encoding
-
-    @property
-    def resolved_polish(self):
-        """Return True when the best candidate is polished (``auto`` resolved)."""
-        if self.polish == 'auto':
-            return self.seeding == 'route'
-        return self.polish == 'powell'
 
     @property
     def limits(self):
@@ -414,6 +411,8 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
         ``callback(intermediate OptimizeResult)`` after every iteration; True stops.
     init_pop : array_like, optional
         Initial population ``(pop_size, n_dim)`` (to compare algorithms from one start).
+        It implies ``seeding='none'`` (and the unseeded ``auto`` encoding, waypoint count
+        and polish), so that its rows mean what the caller's encoding says.
 
     Returns
     -------
@@ -457,7 +456,9 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
                            f'above the lowest terrain plus d_t_min ({z_low:.1f} m)', None, t0,
                            **base)
     route, route_stats = None, {}
-    if config.seeding == 'route':
+    # a given initial population fixes the encoding and the start: no route seeding then
+    seeded = config.seeding == 'route' and init_pop is None
+    if seeded:
         # route stage: corridors on a coarse grid, or NO_ROUTE in milliseconds
         route = find_routes(env, start, goal, top_m=z_high, d_t_min=config.d_t_min,
                             d_t_max=config.d_t_max, margin_m=config.search_margin_m,
@@ -468,8 +469,10 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
         base['route'] = route_stats
         if not route.ok:
             return _failed(NO_ROUTE, route.reason, route.where, t0, **base)
-    n_waypoints = config.n_waypoints if route is None else route_waypoints(
-        route.routes[0], config.n_waypoints, 3.0 * max(route.cell_m))
+    n_waypoints = config.n_waypoints
+    if n_waypoints is None:
+        n_waypoints = DEFAULT_WAYPOINTS if route is None else route_waypoints(
+            route.routes[0], MIN_ROUTE_WAYPOINTS, 3.0 * max(route.cell_m))
     kind = config.resolved_encoding
     if route is not None and config.encoding == 'auto':
         kind = 'stations' if _monotone(route.routes[0], start, goal) else 'free3d'
@@ -522,7 +525,8 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
                            history=np.array(history), **base)
         archive = round_archive
         candidates = archive.x
-        if config.resolved_polish and len(archive.x):
+        do_polish = config.polish == 'powell' or (config.polish == 'auto' and seeded)
+        if do_polish and len(archive.x):
             budget = config.polish_nfev
             if config.max_nfev is not None:
                 budget = min(budget, config.max_nfev - nfev)
@@ -589,7 +593,7 @@ def route_waypoints(route, n_min, spacing):
     route : numpy.ndarray
         Route polyline, shape ``(m, 3)``.
     n_min : int
-        Least number of waypoints (``PlannerConfig.n_waypoints``).
+        Least number of waypoints.
     spacing : float
         Resampling distance in metres (> 0).
 

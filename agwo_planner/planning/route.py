@@ -431,7 +431,8 @@ def _pull(route, cells, clear, weights, straight_m):
 
     From each kept vertex, the farthest later vertex is taken whose straight leg stays
     above ``clear`` everywhere (sampled every half cell) and whose eq. 4 estimate is not
-    above that of the grid cells it replaces.
+    above that of the grid cells it replaces.  Only the next vertex and the vertices where
+    the grid route changes direction are candidates (the ends of its straight runs).
     """
     n = len(route)
     rows, cols = cells.shape
@@ -440,16 +441,20 @@ def _pull(route, cells, clear, weights, straight_m):
     def cell_values(points):
         i = np.clip(np.floor((points[..., 0] - cells.x0) / cells.dx + 0.5), 0, cols - 1)
         j = np.clip(np.floor((points[..., 1] - cells.y0) / cells.dy + 0.5), 0, rows - 1)
-        return clear[j.astype(np.intp), i.astype(np.intp)], \
-            threat[j.astype(np.intp), i.astype(np.intp)]
+        i, j = i.astype(np.intp), j.astype(np.intp)
+        return clear[j, i], threat[j, i]
 
     step = 0.5 * min(cells.dx, cells.dy)
     _, p_route = cell_values(route)
     cum = np.concatenate([[0.0], np.cumsum(_leg_cost(route, weights, straight_m, p_route))])
+    heading = np.sign(np.diff(route[:, :2], axis=0))
+    turns = np.nonzero(np.any(heading[1:] != heading[:-1], axis=1))[0] + 1
+    corners = np.concatenate([turns, [n - 1]])
     keep = [0]
     while keep[-1] < n - 1:
         i = keep[-1]
-        later = route[i + 1:]
+        cand = np.unique(np.concatenate([[i + 1], corners[corners > i]]))
+        later = route[cand]
         span = float(np.linalg.norm(later[:, :2] - route[i, :2], axis=1).max())
         t = np.linspace(0.0, 1.0, max(2, int(math.ceil(span / step)) + 1))
         legs = route[i] + t[None, :, None] * (later[:, None, :] - route[i])   # (j, K, 3)
@@ -457,13 +462,12 @@ def _pull(route, cells, clear, weights, straight_m):
         # every leg is sampled at the same parameters (at least every half cell); its end
         # cells are free by construction (start and goal cells may sit below the floor)
         ok = np.all(legs[:, 1:-1, 2] >= floor[:, 1:-1], axis=1)
-        p_mean = p.mean(1)
         leg_3d = np.linalg.norm(later - route[i], axis=1)
         cost = (weights.fuel * weights.fuel_per_km * leg_3d / 1000.0
-                + weights.threat * p_mean * leg_3d / straight_m)
-        ok &= cost <= cum[i + 1:] - cum[i] + 1e-9
+                + weights.threat * p.mean(1) * leg_3d / straight_m)
+        ok &= cost <= cum[cand] - cum[i] + 1e-9
         ok[0] = True                                       # the next cell is always allowed
-        keep.append(i + 1 + int(np.nonzero(ok)[0].max()))
+        keep.append(int(cand[np.nonzero(ok)[0].max()]))
     return route[keep]
 
 

@@ -11,7 +11,8 @@ which returns a frozen :class:`NodeSettings` (holding the core's
 the parameter; the node's on-set callback uses it to reject invalid changes.
 
 ROS parameters cannot be null, so optional planner settings use a sentinel:
-``seed = -1`` draws a seed per plan, and ``0`` disables ``time_budget_s``,
+``seed = -1`` draws a seed per plan, ``n_waypoints = 0`` takes the number from the
+route's shape (8 with ``seeding: none``), and ``0`` disables ``time_budget_s``,
 ``max_nfev``, ``max_climb_deg``, ``max_turn_deg``, ``max_agl_m`` and ``ceiling_m``.
 """
 
@@ -21,8 +22,10 @@ from typing import Optional, Tuple
 
 from agwo_planner.env.model import GaussianPeak, NoFlyZone
 from agwo_planner.optim.registry import REGISTRY
-from agwo_planner.planning.encoding import ENCODINGS
-from agwo_planner.planning.planner import PlannerConfig
+from agwo_planner.planning.planner import (ENCODING_CHOICES, MAX_ROUTE_WAYPOINTS,
+                                           MIN_ROUTE_WAYPOINTS, PlannerConfig, POLISHES,
+                                           SEEDINGS)
+from agwo_planner.planning.route import MAX_CELLS
 from agwo_planner.ros.conversions import MAP_MODES
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
@@ -153,10 +156,25 @@ _SPECS = (
     _Spec('time_budget_s', 10.0, 'Wall-clock budget of a plan (search and verification) in '
           'seconds; 0 = unlimited.', 0.0, 3600.0),
     _Spec('max_nfev', 0, 'Cost evaluation budget; 0 = unlimited.', 0, _INT32_MAX),
-    _Spec('n_waypoints', _planner_default('n_waypoints'), 'Free waypoints of the encoding.',
-          1, 1000),
-    _Spec('encoding', _planner_default('encoding'), 'Decision-vector encoding of a path.',
-          constraints='one of ' + ', '.join(ENCODINGS)),
+    _Spec('n_waypoints', 0, 'Free waypoints of the encoding; 0 = from the shape of the route '
+          f'({MIN_ROUTE_WAYPOINTS} to {MAX_ROUTE_WAYPOINTS}; 8 with seeding none).', 0, 1000),
+    _Spec('encoding', _planner_default('encoding'), 'Decision-vector encoding of a path: auto '
+          '(stations, or free3d when the route turns back), stations or free3d.',
+          constraints='one of ' + ', '.join(ENCODING_CHOICES)),
+    _Spec('seeding', _planner_default('seeding'), 'Population start: route (corridors of the '
+          'coarse-grid route stage; an unreachable goal answers NO_ROUTE at once) or none '
+          '(the unseeded method of the paper).', constraints='one of ' + ', '.join(SEEDINGS)),
+    _Spec('n_routes', _planner_default('n_routes'), 'Distinct corridors the route stage '
+          'looks for.', 1, 100),
+    _Spec('route_cells', _planner_default('route_cells'), 'Largest number of coarse cells '
+          'of the route stage.', 1, MAX_CELLS),
+    _Spec('seed_share', _planner_default('seed_share'), 'Share of the population started '
+          'from the corridors (the rest at random).', 0.0, 1.0),
+    _Spec('polish', _planner_default('polish'), 'Local polish of the best candidate: auto '
+          '(powell with route seeding, off without), powell or off.',
+          constraints='one of ' + ', '.join(POLISHES)),
+    _Spec('polish_nfev', _planner_default('polish_nfev'), 'Evaluation budget of the polish.',
+          1, 10000000),
     _Spec('fuel_weight', _planner_default('fuel_weight'), 'delta_f of eq. 4.', 0.0, _BIG),
     _Spec('threat_weight', _planner_default('threat_weight'), 'delta_t of eq. 4.', 0.0, _BIG),
     _Spec('fuel_per_km', _planner_default('fuel_per_km'), 'c1 of eq. 5 (fuel per km).', 0.0,
@@ -193,7 +211,7 @@ SPECS = {spec.name: spec for spec in _SPECS}
 PLANNER_FIELDS = tuple(f.name for f in fields(PlannerConfig) if f.name in SPECS)
 
 #: Planner parameters whose "unset" value is a sentinel, with that sentinel.
-_SENTINELS = {'seed': -1, 'time_budget_s': 0.0, 'max_nfev': 0, 'max_climb_deg': 0.0,
+_SENTINELS = {'seed': -1, 'n_waypoints': 0, 'time_budget_s': 0.0, 'max_nfev': 0, 'max_climb_deg': 0.0,
               'max_turn_deg': 0.0, 'max_agl_m': 0.0, 'ceiling_m': 0.0}
 
 
