@@ -211,8 +211,8 @@ SPECS = {spec.name: spec for spec in _SPECS}
 PLANNER_FIELDS = tuple(f.name for f in fields(PlannerConfig) if f.name in SPECS)
 
 #: Planner parameters whose "unset" value is a sentinel, with that sentinel.
-_SENTINELS = {'seed': -1, 'n_waypoints': 0, 'time_budget_s': 0.0, 'max_nfev': 0, 'max_climb_deg': 0.0,
-              'max_turn_deg': 0.0, 'max_agl_m': 0.0, 'ceiling_m': 0.0}
+_SENTINELS = {'seed': -1, 'n_waypoints': 0, 'time_budget_s': 0.0, 'max_nfev': 0,
+              'max_climb_deg': 0.0, 'max_turn_deg': 0.0, 'max_agl_m': 0.0, 'ceiling_m': 0.0}
 
 
 @dataclass(frozen=True)
