@@ -287,11 +287,15 @@ class PathCost:
         Extra clearance required during the search, to absorb the coarse sampling.
     limits : Limits
         Optional hard limits.
+    min_guard_m : float
+        Least guard radius (see :func:`guard_radius`); one terrain cell makes the search
+        measure against the highest node around each sample, as strict as the dense
+        verification even where the samples are further apart than sharp walls are thick.
 
     """
 
     def __init__(self, env, encoding, weights, d_t_min, d_t_max, *, n_samples=64,
-                 search_margin_m=30.0, limits=Limits()):
+                 search_margin_m=30.0, limits=Limits(), min_guard_m=0.0):
         self.env = env
         self.encoding = encoding
         self.weights = weights
@@ -310,7 +314,8 @@ class PathCost:
         # so the search measures clearance against the terrain maximum within that radius
         # and keeps samples that far inside the map: what the search accepts, the dense
         # verification nearly always accepts too.
-        self.guard_radius = guard_radius(encoding.start, encoding.goal, self.n_samples)
+        self.guard_radius = max(guard_radius(encoding.start, encoding.goal, self.n_samples),
+                                float(min_guard_m))
         search = dilated_terrain(grid, self.guard_radius)
         self._grid = (search.heights, search.x0, search.y0, search.dx, search.dy)
         xmin, xmax, ymin, ymax = grid.extent

@@ -492,8 +492,10 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
     report = None
     rounds = 1 + config.repair_rounds
     for round_index in range(rounds):
+        # seeded: at least one cell of guard (unseeded: as before, for bit-for-bit results)
         cost = PathCost(env, encoding, config.weights, config.d_t_min, config.d_t_max,
-                        n_samples=samples, search_margin_m=margin, limits=config.limits)
+                        n_samples=samples, search_margin_m=margin, limits=config.limits,
+                        min_guard_m=env.terrain.cell_size if seeded else 0.0)
         remaining = None
         if config.time_budget_s is not None:
             remaining = config.time_budget_s - (time.perf_counter() - t0)
