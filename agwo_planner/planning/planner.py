@@ -112,8 +112,13 @@ class PlannerConfig:
 
     Notes
     -----
-    Product default: ``agwo3`` (corrected preset) with route seeding, the ``free3d``
-    encoding and a Powell polish.  The paper presets stay selectable unchanged.
+    Product default, chosen from ``scripts/bench_route_quality.py`` (20 seeds, paper
+    budget): route seeding, ``agwo2r`` (corrected), the ``auto`` encoding, a route-shaped
+    waypoint count and the Powell polish.  Paper scenario median 21.1769 = 1.0014 x the
+    best known 21.1475 (agwo3 unseeded: 1.0356; agwo3 seeded and polished: 1.0030);
+    Christmas 1.0007 (unseeded agwo3: 1.4412, 18 of 20 verified).  ``agwo3`` and the
+    ``paper`` presets stay selectable and unchanged; ``seeding='none'`` reproduces the
+    planner before the route stage.
 
     """
 
