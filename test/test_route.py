@@ -153,3 +153,12 @@ def test_seeded_plan_with_32_waypoints_verifies():
     result = plan(env, (0.0, 3000.0, 900.0), (6000.0, 3000.0, 800.0), config)
     assert result.success, result.reason
     assert len(result.waypoints) == 34
+
+
+@pytest.mark.parametrize('field, value', [
+    ('seeding', 'corridor'), ('polish', 'nelder-mead'), ('encoding', 'route'), ('n_routes', 0),
+    ('route_cells', 2_000_000), ('seed_share', 0.0), ('seed_share', 1.5), ('polish_nfev', 0),
+    ('n_waypoints', 0)])
+def test_new_config_fields_are_validated(field, value):
+    with pytest.raises(ValueError, match=field):
+        PlannerConfig(**{field: value})
