@@ -205,7 +205,8 @@ def _terrain_max(grid, max_cells):
                          along_x[f::f][:rows])
 
 
-def _cells(env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m, buffer_m):
+def _cells(env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m, buffer_m,
+           with_threat=True):
     grid = env.terrain
     rows, cols = terrain_max.shape
     safe = terrain_max + d_t_min + margin_m
@@ -235,7 +236,7 @@ def _cells(env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m, 
         blocked |= raise_to & (over > top_m)
         altitude = np.where(raise_to & (over <= top_m), np.maximum(altitude, over), altitude)
         altitude = np.where(inside & passes_under, np.minimum(altitude, under), altitude)
-    cones = env.cone_array()
+    cones = env.cone_array() if with_threat else np.zeros((0, 4))
     if len(cones):
         d = np.hypot(gx[..., None] - cones[:, 0], gy[..., None] - cones[:, 1])
         threat = crash_probability(d, altitude[..., None], cones, d_t_min, d_t_max).sum(-1)
@@ -359,7 +360,7 @@ def find_routes(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_
 
     f, terrain_max = _terrain_max(env.terrain, int(max_cells))
     args = (env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m)
-    cells = _cells(*args, 0.0)
+    cells = _cells(*args, 0.0, with_threat=False)      # for the connectivity check
     rows, cols = cells.shape
     n = rows * cols
     src = np.ravel_multi_index(cells.cell_of(start[0], start[1]), cells.shape)
@@ -372,12 +373,15 @@ def find_routes(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_
         return _no_route(cells, labels == labels[src], goal, top_m, env, t0, meta)
     # routes keep buffer_m from obstacles where such a route exists
     buffer_m = max(cells.dx, cells.dy) if buffer_m is None else _check('buffer_m', buffer_m, 0.0)
+    buffered = None
     if buffer_m > 0.0:
         buffered = _cells(*args, buffer_m)
         labels, _ = ndimage.label(~buffered.blocked, structure=np.ones((3, 3), dtype=bool))
         labels = labels.reshape(-1)
         if labels[src] == labels[dst]:
             cells = buffered
+    if cells is not buffered:
+        cells = _cells(*args, 0.0)
     a, b, length, cost = _edges(cells, weights, straight)
     graph, edge_rows = _graph(n, a, b, cost)
     base_weights = graph.data.copy()
