@@ -134,8 +134,7 @@ def test_mission_waypoints_of_a_dem_plan_are_exact_in_the_raster_crs(tmp_path):
 def test_plan_help_states_the_planner_defaults(capsys):
     from agwo_planner.planning.planner import PlannerConfig
     from agwo_planner.planning.route import MAX_CELLS
-    with pytest.raises(SystemExit):
-        main(['plan', '--help'])
+    assert main(['plan', '--help']) == 0
     text = ' '.join(capsys.readouterr().out.split())
     d = PlannerConfig()
     for phrase in (f'default {d.algorithm};', f'default {d.encoding}:', f'default {d.seeding}:',
