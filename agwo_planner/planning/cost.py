@@ -67,6 +67,31 @@ def dilated_terrain(grid, radius):
     return dilated
 
 
+def guard_radius(start, goal, n_samples):
+    """
+    Return the horizontal radius within which the search measures the highest terrain.
+
+    Between two samples the path stays within half a sample spacing of one of them; the
+    spacing is taken as 1.5 times the straight start-goal distance over the sample count.
+
+    Parameters
+    ----------
+    start, goal : array_like
+        End points ``(x, y, z)``.
+    n_samples : int
+        Samples per path during the search.
+
+    Returns
+    -------
+    float
+        The radius in metres.
+
+    """
+    straight = float(np.linalg.norm(np.asarray(goal, dtype=float)[:2]
+                                    - np.asarray(start, dtype=float)[:2]))
+    return 0.5 * 1.5 * straight / max(int(n_samples) - 1, 1)
+
+
 # Index of the entries of the per-path breakdown returned by PathCost.breakdown().
 TOTAL, FUEL, THREAT, PENALTY, LENGTH = range(5)
 
@@ -262,11 +287,15 @@ class PathCost:
         Extra clearance required during the search, to absorb the coarse sampling.
     limits : Limits
         Optional hard limits.
+    min_guard_m : float
+        Least guard radius (see :func:`guard_radius`); one terrain cell makes the search
+        measure against the highest node around each sample, as strict as the dense
+        verification even where the samples are further apart than sharp walls are thick.
 
     """
 
     def __init__(self, env, encoding, weights, d_t_min, d_t_max, *, n_samples=64,
-                 search_margin_m=30.0, limits=Limits()):
+                 search_margin_m=30.0, limits=Limits(), min_guard_m=0.0):
         self.env = env
         self.encoding = encoding
         self.weights = weights
@@ -285,8 +314,8 @@ class PathCost:
         # so the search measures clearance against the terrain maximum within that radius
         # and keeps samples that far inside the map: what the search accepts, the dense
         # verification nearly always accepts too.
-        straight = float(np.linalg.norm(encoding.goal[:2] - encoding.start[:2]))
-        self.guard_radius = 0.5 * 1.5 * straight / max(self.n_samples - 1, 1)
+        self.guard_radius = max(guard_radius(encoding.start, encoding.goal, self.n_samples),
+                                float(min_guard_m))
         search = dilated_terrain(grid, self.guard_radius)
         self._grid = (search.heights, search.x0, search.y0, search.dx, search.dy)
         xmin, xmax, ymin, ymax = grid.extent

@@ -1,0 +1,506 @@
+# Copyright 2026 agwo_planner contributors
+# SPDX-License-Identifier: Apache-2.0
+"""
+Route stage: minimum-cost corridors on a coarse grid, found before the optimizer runs.
+
+The fused terrain (eq. 3) is reduced to a coarse grid of at most ``max_cells``
+cells (default :data:`DEFAULT_MAX_CELLS`, hard limit :data:`MAX_CELLS`).  Per
+cell:
+
+* the lowest safe altitude is the highest terrain node of the cell (corners
+  included) plus ``d_t_min`` plus ``margin_m``;
+* the cell is blocked where that altitude exceeds the plan's top altitude
+  (``top_m``: the ceiling, or the planner's ``z_high``), and inside a no-fly
+  cylinder (inflated by half a cell diagonal plus ``margin_m``) that the UAV can
+  neither pass over nor under;
+* the flight altitude is the start-goal altitude line (interpolated by the
+  cell's position along the axis) raised to the safe altitude and capped by the
+  top.
+
+Neighbouring cells (8-connected) are joined by an edge with the cost of eq. 4
+on the straight leg between their centres at their flight altitudes:
+``delta_f * c1 * L_km`` (3-D length, so climbs cost) plus
+``delta_t * mean(p) * L / L_straight``, where ``p`` is the summed crash
+probability of eq. 7 at each cell.  Dividing by the straight start-goal length
+makes the length-weighted mean of eqs. 8-9 additive along the route (exact for
+a route of the straight length).  The minimum-cost route is found with
+:func:`scipy.sparse.csgraph.dijkstra`.  Further corridors come from penalising
+the cells near the routes found so far and searching again; a new route is
+kept only if most of it lies away from the earlier ones.
+
+When the goal cannot be reached, :func:`find_routes` answers ``NO_ROUTE`` in
+milliseconds with the reachable cell nearest the goal.
+"""
+
+from dataclasses import dataclass, field
+import math
+import time
+from typing import Optional, Tuple
+
+from agwo_planner.env.model import crash_probability
+from agwo_planner.planning.cost import CostWeights
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+OK = 'OK'
+NO_ROUTE = 'NO_ROUTE'
+
+#: Default number of coarse cells (about 200 x 200); the graph search then takes milliseconds.
+DEFAULT_MAX_CELLS = 40_000
+#: Largest accepted ``max_cells`` (one million cells, about 0.5 s per corridor).
+MAX_CELLS = 1_000_000
+
+# the 4 forward neighbour offsets (row, column) of an undirected 8-connected grid
+_OFFSETS = ((0, 1), (1, 0), (1, 1), (1, -1))
+
+
+@dataclass(frozen=True)
+class RouteResult:
+    """
+    Outcome of the route stage.
+
+    Attributes
+    ----------
+    ok : bool
+        True when at least one route joins start and goal.
+    code : str
+        ``'OK'`` or ``'NO_ROUTE'``.
+    reason : str
+        Why there is no route ('' on success); starts with ``'no route'``.
+    where : tuple of float, optional
+        ``(x, y, z)`` of the reachable cell nearest the goal (its flight altitude) when
+        there is no route.
+    routes : tuple of numpy.ndarray
+        Corridors, best first, each ``(m, 3)`` from start to goal: start, coarse cell
+        centres at their flight altitudes, goal.
+    lengths : tuple of float
+        3-D length of each route in metres.
+    costs : tuple of float
+        Graph cost of each route (the eq. 4 estimate, before the corridor penalties).
+    cell_m : tuple of float
+        ``(dx, dy)`` of a coarse cell in metres.
+    shape : tuple of int
+        ``(rows, columns)`` of the coarse grid.
+    runtime_s : float
+        Wall-clock time of the route stage.
+
+    """
+
+    ok: bool
+    code: str
+    reason: str = ''
+    where: Optional[Tuple[float, float, float]] = None
+    routes: Tuple[np.ndarray, ...] = field(default=(), repr=False)
+    lengths: Tuple[float, ...] = ()
+    costs: Tuple[float, ...] = ()
+    cell_m: Tuple[float, float] = (math.nan, math.nan)
+    shape: Tuple[int, int] = (0, 0)
+    runtime_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class CoarseGrid:
+    """
+    The coarse cell model of the route stage.
+
+    Attributes
+    ----------
+    x0, y0 : float
+        Centre of cell ``(0, 0)``.
+    dx, dy : float
+        Cell size in metres.
+    safe : numpy.ndarray
+        Lowest safe altitude per cell, shape ``(rows, columns)``.
+    blocked : numpy.ndarray
+        bool, shape ``(rows, columns)``.
+    altitude : numpy.ndarray
+        Flight altitude per cell.
+    threat : numpy.ndarray
+        Summed crash probability of eq. 7 at the flight altitude per cell.
+
+    """
+
+    x0: float
+    y0: float
+    dx: float
+    dy: float
+    safe: np.ndarray
+    blocked: np.ndarray
+    altitude: np.ndarray
+    threat: np.ndarray
+
+    @property
+    def shape(self):
+        """Return ``(rows, columns)``."""
+        return self.safe.shape
+
+    def centres(self):
+        """Return the cell centre coordinates ``(X, Y)``, each ``(rows, columns)``."""
+        rows, cols = self.shape
+        return np.meshgrid(self.x0 + self.dx * np.arange(cols),
+                           self.y0 + self.dy * np.arange(rows))
+
+    def cell_of(self, x, y):
+        """Return the ``(row, column)`` of the cell containing ``(x, y)`` (clamped)."""
+        rows, cols = self.shape
+        i = int(np.clip(np.floor((x - self.x0) / self.dx + 0.5), 0, cols - 1))
+        j = int(np.clip(np.floor((y - self.y0) / self.dy + 0.5), 0, rows - 1))
+        return j, i
+
+
+def _check(name, value, minimum, strict=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(value) or (value <= minimum if strict else value < minimum):
+        raise ValueError(f'{name} must be a finite number {">" if strict else ">="} {minimum}, '
+                         f'got {value!r}')
+    return float(value)
+
+
+def coarse_grid(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_m=0.0,
+                max_cells=DEFAULT_MAX_CELLS, buffer_m=0.0):
+    """
+    Reduce the environment to the coarse cells of the route stage.
+
+    Parameters
+    ----------
+    env : Environment
+        Fused terrain, cones and no-fly zones.
+    start, goal : array_like
+        ``(x, y, z)`` in map metres.
+    top_m : float
+        Highest altitude of the plan (ceiling or the planner's top of the search box).
+    d_t_min, d_t_max : float
+        Distances of eq. 7; ``d_t_min`` is the required clearance.
+    margin_m : float
+        Extra clearance on top of ``d_t_min``, and extra radius of no-fly zones.
+    max_cells : int
+        Largest number of coarse cells.
+    buffer_m : float
+        The safe altitude of a cell is the highest within this horizontal distance
+        (a square window), and no-fly zones grow by it: routes keep that far from obstacles.
+
+    Returns
+    -------
+    CoarseGrid
+        The cells; start and goal cells are never blocked.
+
+    """
+    f, terrain_max = _terrain_max(env.terrain, max_cells)
+    return _cells(env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m, buffer_m)
+
+
+def _terrain_max(grid, max_cells):
+    """Return the coarsening factor and the highest node of every coarse cell."""
+    ny, nx = grid.shape
+    f = max(1, int(math.ceil(math.sqrt((nx - 1) * (ny - 1) / max_cells))))
+    rows, cols = -(-(ny - 1) // f), -(-(nx - 1) // f)
+    # cell (J, I) covers nodes [J f, J f + f] x [I f, I f + f] (shared edges, corners included)
+    padded = np.pad(grid.heights, ((0, rows * f + 1 - ny), (0, cols * f + 1 - nx)), mode='edge')
+    # blocks of f nodes, then the shared node after each block
+    along_x = np.maximum(padded[:, :cols * f].reshape(-1, cols, f).max(axis=2),
+                         padded[:, f::f][:, :cols])
+    return f, np.maximum(along_x[:rows * f].reshape(rows, f, cols).max(axis=1),
+                         along_x[f::f][:rows])
+
+
+def _cells(env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m, buffer_m,
+           with_threat=True):
+    grid = env.terrain
+    rows, cols = terrain_max.shape
+    safe = terrain_max + d_t_min + margin_m
+    dx, dy = f * grid.dx, f * grid.dy
+    if buffer_m > 0.0:
+        size = (2 * int(math.ceil(buffer_m / dy)) + 1, 2 * int(math.ceil(buffer_m / dx)) + 1)
+        safe = ndimage.maximum_filter(safe, size=size, mode='nearest')
+    x0, y0 = grid.x0 + 0.5 * dx, grid.y0 + 0.5 * dy
+    gx, gy = np.meshgrid(x0 + dx * np.arange(cols), y0 + dy * np.arange(rows))
+
+    # flight altitude: the start-goal altitude line, raised to the safe altitude, capped
+    start = np.asarray(start, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    axis = goal[:2] - start[:2]
+    u = np.clip(((gx - start[0]) * axis[0] + (gy - start[1]) * axis[1]) / (axis @ axis), 0, 1)
+    altitude = np.minimum(np.maximum(start[2] + u * (goal[2] - start[2]), safe), top_m)
+    blocked = safe > top_m
+
+    # no-fly cylinders: fly over one when its top leaves room below top_m, else blocked
+    half_diagonal = 0.5 * math.hypot(dx, dy)
+    for x, y, radius, z_min, z_max in env.nofly_array():
+        inside = np.hypot(gx - x, gy - y) < radius + half_diagonal + margin_m + buffer_m
+        over = z_max + d_t_min + margin_m
+        under = z_min - margin_m
+        passes_under = safe <= under
+        raise_to = inside & ~passes_under
+        blocked |= raise_to & (over > top_m)
+        altitude = np.where(raise_to & (over <= top_m), np.maximum(altitude, over), altitude)
+        altitude = np.where(inside & passes_under, np.minimum(altitude, under), altitude)
+    cones = env.cone_array() if with_threat else np.zeros((0, 4))
+    if len(cones):
+        d = np.hypot(gx[..., None] - cones[:, 0], gy[..., None] - cones[:, 1])
+        threat = crash_probability(d, altitude[..., None], cones, d_t_min, d_t_max).sum(-1)
+    else:
+        threat = np.zeros_like(altitude)
+    tmp = CoarseGrid(x0, y0, dx, dy, safe, blocked, altitude, threat)
+    for point in (start, goal):
+        j, i = tmp.cell_of(point[0], point[1])
+        blocked[j, i] = False
+        altitude[j, i] = point[2]
+    return CoarseGrid(x0, y0, dx, dy, safe, blocked, altitude, threat)
+
+
+def _edges(cells, weights, straight_m):
+    """Return the undirected edge list ``(a, b, length_m, cost)`` of the free cells."""
+    rows, cols = cells.shape
+    index = np.arange(rows * cols).reshape(rows, cols)
+    free = ~cells.blocked
+    a_all, b_all, length_all = [], [], []
+    for di, dj in _OFFSETS:
+        r0, r1 = 0, rows - di
+        c0, c1 = max(0, -dj), cols - max(0, dj)
+        a = (slice(r0, r1), slice(c0, c1))
+        b = (slice(r0 + di, r1 + di), slice(c0 + dj, c1 + dj))
+        ok = free[a] & free[b]
+        horizontal = math.hypot(di * cells.dy, dj * cells.dx)
+        dz = cells.altitude[b] - cells.altitude[a]
+        a_all.append(index[a][ok])
+        b_all.append(index[b][ok])
+        length_all.append(np.sqrt(horizontal ** 2 + dz[ok] ** 2))
+    a = np.concatenate(a_all)
+    b = np.concatenate(b_all)
+    length = np.concatenate(length_all)
+    p = cells.threat.reshape(-1)
+    cost = (weights.fuel * weights.fuel_per_km * length / 1000.0                   # eq. 5
+            + weights.threat * 0.5 * (p[a] + p[b]) * length / straight_m)          # eqs. 7-9
+    return a, b, length, cost
+
+
+def _graph(n, a, b, cost):
+    """Return the CSR graph (both directions stored) and the row of each stored edge."""
+    graph = coo_matrix((np.concatenate([cost, cost]) + 1e-9,
+                        (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(n, n)).tocsr()
+    return graph, np.repeat(np.arange(n), np.diff(graph.indptr))
+
+
+def _search(graph, source):
+    # both directions are stored, so the directed search needs no conversion
+    return dijkstra(graph, directed=True, indices=source, return_predecessors=True)
+
+
+def _trace(pred, target):
+    chain = [target]
+    while pred[chain[-1]] >= 0:
+        chain.append(pred[chain[-1]])
+    return np.array(chain[::-1])
+
+
+def find_routes(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_m=0.0,
+                weights=CostWeights(), n_routes=3, max_cells=DEFAULT_MAX_CELLS,
+                corridor_m=None, penalty=2.0, buffer_m=None):
+    """
+    Find up to ``n_routes`` distinct minimum-cost corridors from ``start`` to ``goal``.
+
+    Parameters
+    ----------
+    env : Environment
+        Fused terrain, cones and no-fly zones.
+    start, goal : array_like
+        ``(x, y, z)`` in map metres (checked by the caller: inside the map, clear).
+    top_m : float
+        Highest altitude of the plan; cells whose safe altitude exceeds it are blocked.
+    d_t_min, d_t_max : float
+        Distances of eq. 7 in metres; ``d_t_min`` is the required clearance.
+    margin_m : float
+        Extra clearance (the planner's search margin) and extra no-fly radius.
+    weights : CostWeights
+        delta_f, delta_t and c1 of eqs. 4-5.
+    n_routes : int
+        Largest number of corridors (>= 1).
+    max_cells : int
+        Largest number of coarse cells (1 to :data:`MAX_CELLS`).
+    corridor_m : float, optional
+        Half-width of the band around a found route that is penalised for the next search
+        (default 5 % of the longer map side, at least 2 cells).
+    penalty : float
+        Edge costs inside a band are multiplied by ``1 + penalty`` (> 0).
+    buffer_m : float, optional
+        Horizontal distance the straightened legs of a route keep from cells whose safe
+        altitude is above them (default one cell; the planner passes its search's guard
+        radius plus one cell).
+
+    Returns
+    -------
+    RouteResult
+        The corridors (best first), or ``NO_ROUTE`` with the reachable cell nearest the goal.
+
+    Raises
+    ------
+    ValueError
+        On an out-of-range argument.
+
+    """
+    t0 = time.perf_counter()
+    if isinstance(n_routes, bool) or not isinstance(n_routes, (int, np.integer)) \
+            or n_routes < 1:
+        raise ValueError(f'n_routes must be an integer >= 1, got {n_routes!r}')
+    if isinstance(max_cells, bool) or not isinstance(max_cells, (int, np.integer)) \
+            or not 1 <= max_cells <= MAX_CELLS:
+        raise ValueError(f'max_cells must be an integer in [1, {MAX_CELLS}], got {max_cells!r}')
+    top_m = _check('top_m', top_m, -math.inf)
+    d_t_min = _check('d_t_min', d_t_min, 0.0)
+    d_t_max = _check('d_t_max', d_t_max, d_t_min, strict=True)
+    margin_m = _check('margin_m', margin_m, 0.0)
+    penalty = _check('penalty', penalty, 0.0, strict=True)
+    start = np.asarray(start, dtype=float).reshape(3)
+    goal = np.asarray(goal, dtype=float).reshape(3)
+    straight = float(np.linalg.norm(goal[:2] - start[:2]))
+    if straight <= 0.0:
+        raise ValueError('start and goal must differ horizontally')
+
+    f, terrain_max = _terrain_max(env.terrain, int(max_cells))
+    args = (env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m)
+    cells = _cells(*args, 0.0, with_threat=False)      # for the connectivity check
+    rows, cols = cells.shape
+    n = rows * cols
+    src = np.ravel_multi_index(cells.cell_of(start[0], start[1]), cells.shape)
+    dst = np.ravel_multi_index(cells.cell_of(goal[0], goal[1]), cells.shape)
+    meta = {'cell_m': (cells.dx, cells.dy), 'shape': (rows, cols)}
+    # connected components first (milliseconds): is the goal reachable at all?
+    labels, _ = ndimage.label(~cells.blocked, structure=np.ones((3, 3), dtype=bool))
+    labels = labels.reshape(-1)
+    if labels[src] != labels[dst]:
+        return _no_route(cells, labels == labels[src], goal, top_m, env, t0, meta)
+    # routes keep buffer_m from obstacles where such a route exists
+    buffer_m = max(cells.dx, cells.dy) if buffer_m is None else _check('buffer_m', buffer_m, 0.0)
+    buffered = None
+    if buffer_m > 0.0:
+        buffered = _cells(*args, buffer_m)
+        labels, _ = ndimage.label(~buffered.blocked, structure=np.ones((3, 3), dtype=bool))
+        labels = labels.reshape(-1)
+        if labels[src] == labels[dst]:
+            cells = buffered
+    if cells is not buffered:
+        cells = _cells(*args, 0.0)
+    a, b, length, cost = _edges(cells, weights, straight)
+    graph, edge_rows = _graph(n, a, b, cost)
+    base_weights = graph.data.copy()
+    _, pred = _search(graph, src)
+
+    xmin, xmax, ymin, ymax = env.extent
+    if corridor_m is None:
+        corridor_m = max(0.05 * max(xmax - xmin, ymax - ymin), 2 * max(cells.dx, cells.dy))
+    corridor_m = _check('corridor_m', corridor_m, 0.0, strict=True)
+    band_cells = (max(1, round(corridor_m / cells.dy)), max(1, round(corridor_m / cells.dx)))
+    gx, gy = cells.centres()
+    # altitude a straight leg must keep above each cell (buffered like the cells)
+    clear = np.where(cells.blocked, np.inf, cells.safe)
+    routes, lengths, costs, bands = [], [], [], np.zeros((rows, cols), dtype=bool)
+    factor = np.ones(n)
+    chain = _trace(pred, dst)
+    for attempt in range(2 * n_routes):
+        mask = np.zeros(n, dtype=bool)
+        mask[chain] = True
+        # distinct: most of the new route lies outside the bands of the earlier ones
+        if not routes or bands.reshape(-1)[chain].mean() < 0.5:
+            route = np.column_stack([gx.reshape(-1)[chain], gy.reshape(-1)[chain],
+                                     cells.altitude.reshape(-1)[chain]])
+            route[0], route[-1] = start, goal
+            route = _pull(route, cells, clear, weights, straight)
+            routes.append(route)
+            lengths.append(float(np.linalg.norm(np.diff(route, axis=0), axis=1).sum()))
+            costs.append(_chain_cost(cells, chain, weights, straight))
+            if len(routes) == n_routes:
+                break
+        bands |= ndimage.maximum_filter(mask.reshape(rows, cols),
+                                        size=(2 * band_cells[0] + 1, 2 * band_cells[1] + 1))
+        factor[bands.reshape(-1)] *= 1.0 + penalty
+        graph.data = base_weights * np.maximum(factor[edge_rows], factor[graph.indices])
+        _, pred = _search(graph, src)
+        chain = _trace(pred, dst)
+    return RouteResult(True, OK, '', None, tuple(routes), tuple(lengths), tuple(costs),
+                       runtime_s=time.perf_counter() - t0, **meta)
+
+
+def _leg_cost(points, weights, straight_m, threat):
+    """Return the eq. 4 estimate of polyline legs ``points[..., k, :] -> [..., k + 1, :]``."""
+    length = np.linalg.norm(np.diff(points, axis=-2), axis=-1)
+    return (weights.fuel * weights.fuel_per_km * length / 1000.0
+            + weights.threat * 0.5 * (threat[..., 1:] + threat[..., :-1]) * length / straight_m)
+
+
+def _pull(route, cells, clear, weights, straight_m):
+    """
+    Shorten a grid route with straight legs that keep clear and cost no more (string pulling).
+
+    From each kept vertex, the farthest later vertex is taken whose straight leg stays
+    above ``clear`` everywhere (sampled every half cell) and whose eq. 4 estimate is not
+    above that of the grid cells it replaces.  Only the next vertex and the vertices where
+    the grid route changes direction are candidates (the ends of its straight runs).
+    """
+    n = len(route)
+    rows, cols = cells.shape
+    threat = cells.threat
+
+    def cell_values(points):
+        i = np.clip(np.floor((points[..., 0] - cells.x0) / cells.dx + 0.5), 0, cols - 1)
+        j = np.clip(np.floor((points[..., 1] - cells.y0) / cells.dy + 0.5), 0, rows - 1)
+        i, j = i.astype(np.intp), j.astype(np.intp)
+        return clear[j, i], threat[j, i]
+
+    step = 0.5 * min(cells.dx, cells.dy)
+    _, p_route = cell_values(route)
+    cum = np.concatenate([[0.0], np.cumsum(_leg_cost(route, weights, straight_m, p_route))])
+    heading = np.sign(np.diff(route[:, :2], axis=0))
+    turns = np.nonzero(np.any(heading[1:] != heading[:-1], axis=1))[0] + 1
+    corners = np.concatenate([turns, [n - 1]])
+    keep = [0]
+    while keep[-1] < n - 1:
+        i = keep[-1]
+        cand = np.unique(np.concatenate([[i + 1], corners[corners > i]]))
+        later = route[cand]
+        span = float(np.linalg.norm(later[:, :2] - route[i, :2], axis=1).max())
+        t = np.linspace(0.0, 1.0, max(2, int(math.ceil(span / step)) + 1))
+        legs = route[i] + t[None, :, None] * (later[:, None, :] - route[i])   # (j, K, 3)
+        floor, p = cell_values(legs)
+        # every leg is sampled at the same parameters (at least every half cell); its end
+        # cells are free by construction (start and goal cells may sit below the floor)
+        ok = np.all(legs[:, 1:-1, 2] >= floor[:, 1:-1], axis=1)
+        leg_3d = np.linalg.norm(later - route[i], axis=1)
+        cost = (weights.fuel * weights.fuel_per_km * leg_3d / 1000.0
+                + weights.threat * p.mean(1) * leg_3d / straight_m)
+        ok &= cost <= cum[cand] - cum[i] + 1e-9
+        ok[0] = True                                       # the next cell is always allowed
+        keep.append(int(cand[np.nonzero(ok)[0].max()]))
+    return route[keep]
+
+
+def _chain_cost(cells, chain, weights, straight_m):
+    """Return the graph cost of a chain of cells (the edge costs of :func:`_edges`)."""
+    rows, cols = np.unravel_index(chain, cells.shape)
+    xy = np.column_stack([cols * cells.dx, rows * cells.dy])
+    z = cells.altitude.reshape(-1)[chain]
+    p = cells.threat.reshape(-1)[chain]
+    length = np.sqrt((np.diff(xy, axis=0) ** 2).sum(1) + np.diff(z) ** 2)
+    cost = (weights.fuel * weights.fuel_per_km * length / 1000.0
+            + weights.threat * 0.5 * (p[1:] + p[:-1]) * length / straight_m)
+    return float(cost.sum())
+
+
+def _no_route(cells, reach, goal, top_m, env, t0, meta):
+    rows, cols = cells.shape
+    gx, gy = cells.centres()
+    d = np.hypot(gx.reshape(-1) - goal[0], gy.reshape(-1) - goal[1])
+    d[~reach] = np.inf
+    k = int(np.argmin(d))
+    where = (float(gx.reshape(-1)[k]), float(gy.reshape(-1)[k]),
+             float(cells.altitude.reshape(-1)[k]))
+    causes = 'terrain or walls above the top altitude'
+    if len(env.no_fly):
+        causes += ' and no-fly zones'
+    reason = (f'no route: the goal ({goal[0]:.1f}, {goal[1]:.1f}) is cut off from the start by '
+              f'{causes} ({top_m:.1f} m, with the clearance); the reachable cell nearest the '
+              f'goal is at ({where[0]:.1f}, {where[1]:.1f}), {d[k]:.1f} m from it '
+              f'(coarse grid {rows} x {cols} cells of {cells.dx:.1f} x {cells.dy:.1f} m)')
+    return RouteResult(False, NO_ROUTE, reason, where, runtime_s=time.perf_counter() - t0,
+                       **meta)
