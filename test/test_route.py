@@ -142,8 +142,9 @@ def test_seeding_none_is_the_unseeded_planner_bit_for_bit():
     assert a.success and a.nfev == 12 * 40 and not a.route and a.polish_nfev == 0
     assert np.array_equal(a.waypoints, b.waypoints) and a.cost == b.cost
     assert np.array_equal(a.history, b.history)
-    # the recorded result of this seed before the route stage existed
-    assert a.cost['total'] == pytest.approx(7.34074378724199, rel=1e-9)
+    # the recorded result of this seed before the route stage existed (on the grid that
+    # Environment.from_dem refines 2x for this peak's sigma)
+    assert a.cost['total'] == pytest.approx(7.28700473476937, rel=1e-9)
 
 
 def test_seeded_plan_with_32_waypoints_verifies():
