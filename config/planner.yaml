@@ -11,6 +11,11 @@ agwo_planner:
     frame_id: map                   # ENU frame of map, goals, starts and the plan
     diagnostics_period_s: 1.0
     replan_on_map_update: true      # warm-started replan when a new map makes the path unsafe
+    # Published Path: poses are vertices of the verified dense path about path_spacing_m
+    # apart (0 = one terrain cell; range 0..1e6 m), at most max_path_poses (2..100000) of
+    # them; the decimated polyline is verified again before it is published.
+    path_spacing_m: 0.0
+    max_path_poses: 5000
 
     # --- map topic interpretation
     map_mode: elevation             # elevation (0..100 -> metres) | occupancy

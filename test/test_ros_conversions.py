@@ -61,12 +61,42 @@ def test_malformed_maps_are_rejected_with_a_reason(mutate, message):
         conv.occupancy_grid_values(msg)
 
 
-def test_rotated_origin_reason_names_the_yaw():
+def _oriented_grid(roll_deg=0.0, pitch_deg=0.0, yaw_deg=0.0):
     msg = _grid_msg()
-    msg.info.origin.orientation.z = math.sin(math.radians(45) / 2)
-    msg.info.origin.orientation.w = math.cos(math.radians(45) / 2)
-    with pytest.raises(ValueError, match=r'yaw 45\.00 deg'):
-        conv.occupancy_grid_geometry(msg)
+    r, p, y = (math.radians(v) / 2 for v in (roll_deg, pitch_deg, yaw_deg))
+    q = msg.info.origin.orientation       # z-y'-x'' (REP-103) composition
+    q.w = math.cos(r) * math.cos(p) * math.cos(y) + math.sin(r) * math.sin(p) * math.sin(y)
+    q.x = math.sin(r) * math.cos(p) * math.cos(y) - math.cos(r) * math.sin(p) * math.sin(y)
+    q.y = math.cos(r) * math.sin(p) * math.cos(y) + math.sin(r) * math.cos(p) * math.sin(y)
+    q.z = math.cos(r) * math.cos(p) * math.sin(y) - math.sin(r) * math.sin(p) * math.cos(y)
+    return msg
+
+
+@pytest.mark.parametrize('yaw_deg, shown', [(45.0, '45'), (0.16, '0.16'), (-0.001, '-0.001'),
+                                            (179.0, '179')])
+def test_any_yaw_beyond_the_tolerance_is_refused_naming_it_in_degrees(yaw_deg, shown):
+    # 0.16 deg was accepted as "no rotation" before: 14 m of misplacement at 5 km
+    with pytest.raises(ValueError, match=rf'is rotated \(yaw {shown} deg, tolerance 1e-06 rad'):
+        conv.occupancy_grid_geometry(_oriented_grid(yaw_deg=yaw_deg))
+
+
+@pytest.mark.parametrize('roll_deg, pitch_deg, shown', [
+    (2.0, 0.0, 'roll 2 deg, pitch 0 deg'), (0.0, -0.5, 'roll 0 deg, pitch -0.5 deg'),
+    (1.0, 3.0, 'roll 1 deg, pitch 3 deg')])
+def test_a_tilted_map_is_refused_naming_roll_and_pitch(roll_deg, pitch_deg, shown):
+    with pytest.raises(ValueError, match=rf'is tilted \({shown}') as info:
+        conv.occupancy_grid_geometry(_oriented_grid(roll_deg, pitch_deg, 10.0))
+    assert 'yaw' not in str(info.value)
+
+
+def test_a_rotation_within_the_tolerance_is_accepted():
+    tiny = math.degrees(0.5 * conv.ROTATION_TOLERANCE)
+    geometry = conv.occupancy_grid_geometry(_oriented_grid(yaw_deg=tiny))
+    assert geometry.width == 4
+    angle, roll, pitch, yaw = conv.rotation_angles(_oriented_grid(3.0, -4.0, 30.0)
+                                                   .info.origin.orientation)
+    np.testing.assert_allclose(np.degrees([roll, pitch, yaw]), [3.0, -4.0, 30.0], atol=1e-9)
+    assert 0.0 < angle < math.pi
 
 
 def test_elevation_mode_scales_values_and_blocks_unknown_cells():
@@ -120,6 +150,11 @@ def test_image_roundtrip_flip_padding_and_endianness():
     ('encoding', 'mono8', "encoding must be '32FC1'"),
     ('step', 8, 'step 8 is smaller'),
     ('data', b'\x00' * 10, 'data has 10 bytes'),
+    ('data', np.full(12, 3e38, '<f4').tobytes(),
+     r'is 3e\+38 m; heights must be within \+-100000 m'),
+    ('data', np.full(12, -2e5, '<f4').tobytes(), r'row 0, column 0\) is -200000 m'),
+    ('data', np.full(12, np.inf, '<f4').tobytes(), 'infinite values'),
+    ('data', np.full(12, np.nan, '<f4').tobytes(), 'no known pixel'),
 ])
 def test_bad_elevation_images_are_rejected(field, value, message):
     msg = conv.array_to_image(np.zeros((3, 4)))
@@ -158,6 +193,26 @@ def test_path_message_roundtrip_headings_and_stamps():
     pose = PoseStamped()
     pose.pose.position.x, pose.pose.position.z = 3.0, -2.0
     np.testing.assert_allclose(conv.pose_to_xyz(pose), [3.0, 0.0, -2.0])
+
+
+def test_decimated_path_keeps_vertices_spacing_and_the_cap():
+    t = np.linspace(0.0, 1.0, 2001)
+    dense = np.column_stack([1000.0 * t, 200.0 * np.sin(3.0 * t), 50.0 + 10.0 * t])
+    keep = conv.decimate_path(dense, 25.0, 10000)
+    assert keep[0] == 0 and keep[-1] == len(dense) - 1 and np.all(np.diff(keep) > 0)
+    steps = np.linalg.norm(np.diff(dense[keep], axis=0), axis=1)
+    length = np.linalg.norm(np.diff(dense, axis=0), axis=1).sum()
+    assert len(keep) == pytest.approx(length / 25.0 + 1, abs=2)
+    assert steps.max() < 25.0 + 2 * np.linalg.norm(np.diff(dense, axis=0), axis=1).max()
+    capped = conv.decimate_path(dense, 0.01, 50)
+    assert len(capped) <= 50 and capped[0] == 0 and capped[-1] == 2000
+    assert len(conv.decimate_path(dense, 0.01, 100000)) == len(dense)
+    assert conv.decimate_path(dense[:2], 5.0, 2).tolist() == [0, 1]
+    for bad, message in (((dense, 0.0, 10), 'spacing must be'),
+                         ((dense, 5.0, 1), 'max_poses must be >= 2'),
+                         ((dense[:1], 5.0, 10), 'finite')):
+        with pytest.raises(ValueError, match=message):
+            conv.decimate_path(*bad)
 
 
 def test_markers_contain_path_waypoints_cones_and_no_fly_zones():

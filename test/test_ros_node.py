@@ -20,7 +20,7 @@ import time
 from agwo_planner.env.model import Environment, Grid
 from agwo_planner.planning.verify import verify_path
 from agwo_planner.ros.conversions import array_to_image, heights_to_occupancy_grid
-from agwo_planner.ros.planner_node import LATCHED, NODE_NAME, PlannerNode
+from agwo_planner.ros.planner_node import LATCHED, NODE_NAME, PlannerNode, STATUS_QOS
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import domain_coordinator
 from geometry_msgs.msg import PoseStamped
@@ -104,7 +104,7 @@ class Harness:
         c = self.client
         c.create_subscription(Path, 'plan', lambda m: self.paths.append((time.monotonic(), m)),
                               10)
-        c.create_subscription(String, f'/{NODE_NAME}/status', self._on_status, LATCHED)
+        c.create_subscription(String, f'/{NODE_NAME}/status', self._on_status, STATUS_QOS)
         c.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 50)
         c.create_subscription(MarkerArray, f'/{NODE_NAME}/markers',
                               lambda m: self.markers.append(m), LATCHED)

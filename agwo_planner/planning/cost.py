@@ -23,6 +23,7 @@ any infeasible path costs more than any feasible one of reasonable length.
 
 from dataclasses import dataclass
 import math
+import weakref
 
 from agwo_planner.env.model import Grid
 from agwo_planner.planning.encoding import spline_basis
@@ -55,7 +56,7 @@ def dilated_terrain(grid, radius):
         return grid
     key = (id(grid.heights), ri, rj)
     hit = _DILATED_CACHE.get(key)
-    if hit is not None and hit[0] is grid.heights:
+    if hit is not None and hit[0]() is grid.heights:
         return hit[1]
     # a square window (a superset of the disc) keeps the filter separable and fast
     heights = ndimage.maximum_filter(grid.heights, size=(2 * rj + 1, 2 * ri + 1),
@@ -63,7 +64,9 @@ def dilated_terrain(grid, radius):
     dilated = Grid(heights, grid.x0, grid.y0, grid.dx, grid.dy)
     if len(_DILATED_CACHE) > 16:
         _DILATED_CACHE.clear()
-    _DILATED_CACHE[key] = (grid.heights, dilated)
+    # weak: an entry lives only as long as the terrain it was made from
+    _DILATED_CACHE[key] = (weakref.ref(grid.heights), dilated)
+    weakref.finalize(grid.heights, _DILATED_CACHE.pop, key, None)
     return dilated
 
 

@@ -47,8 +47,11 @@ UNKNOWN = -1
 MAP_MODES = ('elevation', 'occupancy')
 #: Largest accepted grid (cells); a bigger map is rejected instead of exhausting memory.
 MAX_CELLS = 25_000_000
-#: Largest tolerated deviation of the origin orientation from the identity quaternion.
+#: Largest tolerated rotation angle of a map origin, in radians (about 5e-3 m at 5 km).
 ROTATION_TOLERANCE = 1e-6
+#: Largest accepted magnitude of an elevation (image pixel or map height) in metres; beyond
+#: it a value is a unit or encoding error (Earth's relief is within +-11 km).
+MAX_ABS_ELEVATION_M = 1.0e5
 #: Segments of the cone meshes drawn for threats.
 CONE_SEGMENTS = 24
 
@@ -165,19 +168,63 @@ def occupancy_grid_geometry(msg):
     return GridGeometry(width, height, resolution, x, y, msg.header.frame_id)
 
 
-def _check_identity(q, what):
+def rotation_angles(q):
+    """
+    Return the rotation angle and the roll, pitch and yaw of a quaternion, in radians.
+
+    Parameters
+    ----------
+    q : geometry_msgs.msg.Quaternion
+        Any non-zero, finite quaternion (normalised here).
+
+    Returns
+    -------
+    angle : float
+        Rotation angle about the quaternion's axis, in ``[0, pi]``.
+    roll, pitch, yaw : float
+        Intrinsic z-y'-x'' Euler angles (REP-103).
+
+    Raises
+    ------
+    ValueError
+        On a non-finite or zero quaternion.
+
+    """
     values = np.array([q.x, q.y, q.z, q.w], dtype=float)
     if not np.all(np.isfinite(values)):
-        raise ValueError(f'{what} orientation must be finite, got {values.tolist()}')
+        raise ValueError(f'orientation must be finite, got {values.tolist()}')
     norm = float(np.linalg.norm(values))
     if norm == 0.0:
-        raise ValueError(f'{what} orientation is a zero quaternion')
-    values /= norm
-    if 1.0 - abs(values[3]) > ROTATION_TOLERANCE:
-        yaw = math.degrees(2.0 * math.atan2(values[2], values[3]))
-        raise ValueError(f'{what} is rotated (quaternion {np.round(values, 6).tolist()}, '
-                         f'yaw {yaw:.2f} deg); only axis-aligned maps are supported: publish '
-                         'the map with an identity origin orientation')
+        raise ValueError('orientation is a zero quaternion')
+    x, y, z, w = values / norm
+    # the angle from the vector part is exact near 0, unlike 2 acos(w)
+    angle = 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w))
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return angle, roll, pitch, yaw
+
+
+def _degrees(radians):
+    value = math.degrees(radians)
+    return f'{0.0 if abs(value) < 1e-9 else value:.6g}'
+
+
+def _check_identity(q, what):
+    try:
+        angle, roll, pitch, yaw = rotation_angles(q)
+    except ValueError as exc:
+        raise ValueError(f'{what} {exc}') from None
+    if angle <= ROTATION_TOLERANCE:
+        return
+    tolerance = f'tolerance {ROTATION_TOLERANCE:g} rad'
+    if max(abs(roll), abs(pitch)) > ROTATION_TOLERANCE:
+        raise ValueError(f'{what} is tilted (roll {_degrees(roll)} deg, pitch '
+                         f'{_degrees(pitch)} deg, {tolerance}); a map must be '
+                         'horizontal: publish it with an identity origin orientation')
+    raise ValueError(f'{what} is rotated (yaw {_degrees(yaw)} deg, {tolerance}); '
+                     'only axis-aligned maps are supported: publish the map with an identity '
+                     'origin orientation')
 
 
 def occupancy_grid_values(msg):
@@ -283,7 +330,8 @@ def image_to_array(msg, *, flip_rows=False):
     Raises
     ------
     ValueError
-        On another encoding, a bad step or data length, or infinite values.
+        On another encoding, a bad step or data length, infinite values or values
+        beyond +-:data:`MAX_ABS_ELEVATION_M`.
 
     """
     if msg.encoding.lower() != '32fc1':
@@ -306,6 +354,12 @@ def image_to_array(msg, *, flip_rows=False):
         raise ValueError('elevation image contains infinite values (use NaN for unknown)')
     if np.isnan(heights).all():
         raise ValueError('elevation image has no known pixel (all NaN)')
+    magnitude = np.abs(heights)
+    if np.nanmax(magnitude) > MAX_ABS_ELEVATION_M:
+        k = int(np.nanargmax(magnitude))
+        raise ValueError(f'elevation image pixel (row {k // width}, column {k % width}) is '
+                         f'{heights.flat[k]:.6g} m; heights must be within '
+                         f'+-{MAX_ABS_ELEVATION_M:g} m (NaN = unknown)')
     return heights[::-1].copy() if flip_rows else heights
 
 
@@ -481,6 +535,58 @@ def yaw_to_quaternion(yaw):
     return Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * yaw), w=math.cos(0.5 * yaw))
 
 
+def decimate_path(points, spacing, max_poses):
+    """
+    Return the indices of the vertices of a dense path kept about ``spacing`` apart.
+
+    The kept vertices are vertices of the input (so every published pose lies on the
+    verified path), the first and last included, chosen at the vertices nearest to
+    equal steps of arc length.  Straight chords between them are *not* the input
+    polyline: the caller verifies the decimated polyline before publishing it.
+
+    Parameters
+    ----------
+    points : array_like
+        Dense path, shape ``(m, 3)``, m >= 2, finite.
+    spacing : float
+        Target distance between kept vertices in metres (> 0); widened so that at most
+        ``max_poses`` vertices are kept.
+    max_poses : int
+        Largest number of kept vertices (>= 2).
+
+    Returns
+    -------
+    numpy.ndarray
+        Increasing int indices into ``points``, at most ``max_poses`` of them.
+
+    Raises
+    ------
+    ValueError
+        On a malformed path, a non-positive spacing or ``max_poses < 2``.
+
+    """
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2 or not np.all(np.isfinite(pts)):
+        raise ValueError(f'points must be a finite (m >= 2, 3) array, got shape {pts.shape}')
+    spacing = float(spacing)
+    if not math.isfinite(spacing) or spacing <= 0.0:
+        raise ValueError(f'spacing must be a finite number > 0, got {spacing}')
+    if int(max_poses) < 2:
+        raise ValueError(f'max_poses must be >= 2, got {max_poses}')
+    if len(pts) <= 2:
+        return np.arange(len(pts))
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    count = min(int(max_poses), max(2, int(math.ceil(arc[-1] / spacing)) + 1))
+    if count >= len(pts):
+        return np.arange(len(pts))
+    targets = np.linspace(0.0, arc[-1], count)
+    right = np.clip(np.searchsorted(arc, targets), 1, len(pts) - 1)
+    nearer_left = (targets - arc[right - 1]) <= (arc[right] - targets)
+    keep = np.unique(np.where(nearer_left, right - 1, right))
+    keep[0], keep[-1] = 0, len(pts) - 1
+    return np.unique(keep)
+
+
 def path_to_msg(points, *, frame_id='map', stamp=None):
     """
     Return an ``(m, 3)`` ENU path as a nav_msgs/Path, each pose heading along the path.
@@ -516,10 +622,10 @@ def path_to_msg(points, *, frame_id='map', stamp=None):
         yaw = np.append(yaw, yaw[-1])
     else:
         yaw = np.zeros(len(pts))
-    for (x, y, z), heading in zip(pts.tolist(), yaw.tolist()):
-        pose = PoseStamped(header=header)
-        pose.pose = Pose(position=Point(x=x, y=y, z=z), orientation=yaw_to_quaternion(heading))
-        msg.poses.append(pose)
+    qz, qw = np.sin(0.5 * yaw).tolist(), np.cos(0.5 * yaw).tolist()
+    msg.poses = [PoseStamped(header=header, pose=Pose(position=Point(x=x, y=y, z=z),
+                                                      orientation=Quaternion(z=c, w=d)))
+                 for (x, y, z), c, d in zip(pts.tolist(), qz, qw)]
     return msg
 
 

@@ -86,6 +86,11 @@ _SPECS = (
           0.01, 60.0, read_only=True),
     _Spec('replan_on_map_update', True, 'When a new map makes the current path unsafe, '
           'replan (warm-started from the old path).'),
+    _Spec('path_spacing_m', 0.0, 'Distance between the poses of the published Path in metres '
+          '(poses are vertices of the verified dense path; the decimated polyline is verified '
+          'again before it is published); 0 = one terrain cell.', 0.0, _BIG),
+    _Spec('max_path_poses', 5000, 'Most poses in a published Path (and path marker points); '
+          'a longer path is published with a wider spacing.', 2, 100000),
     # ---- map interpretation
     _Spec('map_mode', 'elevation', 'How OccupancyGrid cells are read: elevation (value 0..100 '
           '-> offset + value * scale metres, -1 unknown = not flyable) or occupancy (cells >= '
@@ -212,6 +217,10 @@ class NodeSettings:
         Flags (see the parameter descriptions).
     diagnostics_period_s : float
         Period of the /diagnostics status.
+    path_spacing_m : float
+        Spacing of the published Path poses (0 = one terrain cell).
+    max_path_poses : int
+        Most poses in a published Path.
     map_mode : str
         ``elevation`` or ``occupancy``.
     elevation_scale_m, elevation_offset_m : float
@@ -244,6 +253,8 @@ class NodeSettings:
     autostart: bool = True
     replan_on_map_update: bool = True
     diagnostics_period_s: float = 1.0
+    path_spacing_m: float = 0.0
+    max_path_poses: int = 5000
     map_mode: str = 'elevation'
     elevation_scale_m: float = 10.0
     elevation_offset_m: float = 0.0
@@ -479,13 +490,15 @@ def settings_from_parameters(values):
     if merged['start_source'] == 'scenario' and not merged['scenario_path']:
         raise ValueError("start_source 'scenario' needs scenario_path")
     for name in ('elevation_offset_m', 'elevation.origin_x', 'elevation.origin_y', 'start_x',
-                 'start_y', 'start_z', 'h_min_m', 'diagnostics_period_s'):
+                 'start_y', 'start_z', 'h_min_m', 'diagnostics_period_s', 'path_spacing_m'):
         if not math.isfinite(merged[name]):
             raise ValueError(f'{name} must be finite, got {merged[name]}')
     return NodeSettings(
         planner=planner, frame_id=merged['frame_id'], autostart=bool(merged['autostart']),
         replan_on_map_update=bool(merged['replan_on_map_update']),
         diagnostics_period_s=float(merged['diagnostics_period_s']),
+        path_spacing_m=float(merged['path_spacing_m']),
+        max_path_poses=int(merged['max_path_poses']),
         map_mode=merged['map_mode'], elevation_scale_m=float(merged['elevation_scale_m']),
         elevation_offset_m=float(merged['elevation_offset_m']),
         occupied_threshold=int(merged['occupied_threshold']),

@@ -38,6 +38,7 @@ still reports why.
 """
 
 import collections
+import dataclasses
 import json
 import math
 import os
@@ -48,10 +49,11 @@ import time
 from agwo_planner.env.model import Environment, Grid
 from agwo_planner.planning.planner import CANCELLED, plan, PlannerConfig, PlanResult
 from agwo_planner.planning.verify import verify_path
-from agwo_planner.ros.conversions import (add_walls, diagnostic_status, fuse, GridGeometry,
-                                          image_to_array, markers_msg,
-                                          occupancy_grid_values, path_to_msg, pose_to_xyz,
-                                          TerrainSource, values_to_terrain, wall_height)
+from agwo_planner.ros.conversions import (add_walls, decimate_path, diagnostic_status, fuse,
+                                          GridGeometry, image_to_array, markers_msg,
+                                          MAX_ABS_ELEVATION_M, occupancy_grid_values,
+                                          path_to_msg, pose_to_xyz, TerrainSource,
+                                          values_to_terrain, wall_height)
 from agwo_planner.ros.params import (declare_parameters, parameter_values,
                                      planner_options_to_parameters, settings_from_parameters,
                                      SPECS, validation_result)
@@ -81,6 +83,8 @@ INVALID_START = 'INVALID_START'
 NO_START = 'NO_START'
 TF_ERROR = 'TF_ERROR'
 INTERNAL_ERROR = 'INTERNAL_ERROR'
+#: The verified path could not be decimated to ``max_path_poses`` poses that verify too.
+PATH_TOO_LONG = 'PATH_TOO_LONG'
 
 #: Status states published on ``~/status``.
 IDLE, PLANNING, SUCCEEDED, FAILED, CANCELLED_STATE = (
@@ -92,12 +96,19 @@ JOIN_TIMEOUT_S = 5.0
 PROGRESS_LOG_PERIOD_S = 2.0
 #: Longest stretch of optimizer iterations between two voluntary GIL releases.
 YIELD_PERIOD_S = 0.0005
-#: Statuses kept in :attr:`PlannerNode.recent_statuses` (the topic itself is depth 1).
+#: Statuses kept in :attr:`PlannerNode.recent_statuses`.
 STATUS_HISTORY = 64
+#: Statuses the ``~/status`` topic keeps for (late-joining) subscribers.
+STATUS_DEPTH = 20
 
 LATCHED = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: ``~/status``: reliable and transient local with a history, so that a subscriber whose
+#: reader depth is at least this sees every state (a preempted goal's 'cancelled' too).
+STATUS_QOS = QoSProfile(depth=STATUS_DEPTH, history=HistoryPolicy.KEEP_LAST,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class _Job:
@@ -107,7 +118,7 @@ class _Job:
                  publish_if_safe=False):
         self.id = job_id
         self.kind = kind                # 'plan' or 'check' (verify `candidate` first)
-        self.candidate = candidate      # PlanResult to re-verify on new terrain (check jobs)
+        self.candidate = candidate      # (PlanResult, published points) to re-verify (check)
         self.publish_if_safe = publish_if_safe
         self.goal = goal                # dict: id, xyz, received
         self.trigger = trigger          # 'goal', 'replan', 'map_update'
@@ -162,7 +173,13 @@ class PlannerNode(LifecycleNode):
         self._file = None           # (version, TerrainSource-like dict)
         self._start_msg = None      # (xyz, frame_id, source)
         self._last_goal = None
-        self._last_success = None   # (goal id, PlanResult)
+        self._last_success = None   # (goal id, PlanResult, published points)
+        # The environment of the newest terrain, built once per input version and settings
+        # (in a worker) and shared by every goal: (key, TerrainSource, Environment), and the
+        # same with the blocked cells raised to a wall: (key, ceiling, Environment).
+        self._env_lock = threading.Lock()
+        self._env_cache = None
+        self._walled_cache = None
         self._stats = {'succeeded': 0, 'failed': 0, 'cancelled': 0, 'preempted': 0,
                        'stale_results': 0, 'last_preempt_latency_ms': None,
                        'timer_max_gap_ms': None}
@@ -231,7 +248,7 @@ class PlannerNode(LifecycleNode):
             pubs = self._pubs
             pubs['plan'] = self.create_lifecycle_publisher(Path, 'plan', 1)
             pubs['markers'] = self.create_lifecycle_publisher(MarkerArray, '~/markers', LATCHED)
-            pubs['status'] = self.create_lifecycle_publisher(String, '~/status', LATCHED)
+            pubs['status'] = self.create_lifecycle_publisher(String, '~/status', STATUS_QOS)
             self._entities = [
                 self.create_subscription(OccupancyGrid, 'map', self._on_map, LATCHED,
                                          callback_group=group),
@@ -343,6 +360,8 @@ class PlannerNode(LifecycleNode):
             self._pubs = {}
             self._map = self._image = self._file = self._start_msg = None
             self._last_goal = self._last_success = None
+        with self._env_lock:
+            self._env_cache = self._walled_cache = None
 
     def destroy_node(self):
         """Cancel and join the worker threads, then destroy the node."""
@@ -368,10 +387,18 @@ class PlannerNode(LifecycleNode):
                                      f'frame {settings.frame_id!r} (no tf2: publish the map in '
                                      'that frame)')
                 geometry, values = occupancy_grid_values(msg)
-                values_to_terrain(values, settings.map_mode, scale_m=settings.elevation_scale_m,
-                                  offset_m=settings.elevation_offset_m,
-                                  occupied_threshold=settings.occupied_threshold,
-                                  allow_unknown=settings.allow_unknown)
+                heights, _ = values_to_terrain(
+                    values, settings.map_mode, scale_m=settings.elevation_scale_m,
+                    offset_m=settings.elevation_offset_m,
+                    occupied_threshold=settings.occupied_threshold,
+                    allow_unknown=settings.allow_unknown)
+                lo, hi = float(heights.min()), float(heights.max())
+                del heights
+                if max(-lo, hi) > MAX_ABS_ELEVATION_M:
+                    raise ValueError(f'map heights {lo:.6g}..{hi:.6g} m (elevation_scale_m '
+                                     f'{settings.elevation_scale_m:g}, elevation_offset_m '
+                                     f'{settings.elevation_offset_m:g}) exceed '
+                                     f'+-{MAX_ABS_ELEVATION_M:g} m')
             except ValueError as exc:
                 self._reject_input(INVALID_MAP, f'map rejected: {exc}; keeping the previous map')
                 return
@@ -487,9 +514,9 @@ class PlannerNode(LifecycleNode):
         elif (settings.replan_on_map_update and self._last_success is not None
               and self._last_goal is not None
               and self._last_success[0] == self._last_goal['id']):
-            result = self._last_success[1]
+            _, result, points = self._last_success
             self._start_job('check', self._last_goal, 'map_update', warm_start=result.path,
-                            candidate=result, announce_preemption=False)
+                            candidate=(result, points), announce_preemption=False)
 
     def _terrain_changed(self, snapshot):
         return (snapshot['map'] is not self._map or snapshot['image'] is not self._image
@@ -560,6 +587,46 @@ class PlannerNode(LifecycleNode):
         except Exception:                 # noqa: B902 - node already destroyed at shutdown
             pass
 
+    def _environment(self, snap):
+        """
+        Return ``(source, env, key)`` of the snapshot's terrain, built once per input.
+
+        Runs in a worker.  The environment is cached for the input versions and the
+        terrain settings of ``snap``; a new input replaces the cache (the old arrays are
+        freed once no running plan holds them), so goals never copy the terrain.
+        """
+        settings = snap['settings']
+        key = (tuple(None if snap[k] is None else snap[k][0] for k in ('map', 'image', 'file')),
+               settings.map_mode, settings.elevation_scale_m, settings.elevation_offset_m,
+               settings.occupied_threshold, settings.allow_unknown, settings.h_min_m,
+               settings.peaks, settings.no_fly)
+        with self._env_lock:
+            cached = self._env_cache
+            if cached is not None and cached[0] == key:
+                return cached[1], cached[2], key
+            # drop the old terrain before building the new one (halves the peak memory)
+            self._env_cache = self._walled_cache = None
+            del cached
+            source = _terrain_source(snap)
+            if source is None:
+                return None, None, key
+            env = fuse(source, peaks=settings.peaks, no_fly=settings.no_fly)
+            self._env_cache = (key, source, env)
+            return source, env, key
+
+    def _walled(self, key, env, blocked, ceiling):
+        """Return ``env`` with the blocked cells raised to ``ceiling`` (cached per input)."""
+        with self._env_lock:
+            cached = self._walled_cache
+            if cached is not None and cached[0] == key and cached[1] == ceiling:
+                return cached[2]
+            self._walled_cache = None
+            del cached
+            walled = add_walls(env, blocked, ceiling)
+            if self._env_cache is not None and self._env_cache[0] == key:
+                self._walled_cache = (key, ceiling, walled)
+            return walled
+
     def _execute(self, job):
         """Build the environment, check inputs, plan; runs in the worker thread."""
         snap = job.snapshot
@@ -577,14 +644,13 @@ class PlannerNode(LifecycleNode):
         if not np.all(np.isfinite(goal)):
             return failed(INVALID_GOAL, f'goal position must be finite, got {goal.tolist()}')
         try:
-            source = _terrain_source(snap)
+            source, env, key = self._environment(snap)
         except ValueError as exc:
             return failed(INVALID_MAP, str(exc))
         if source is None:
             return failed(NO_MAP, 'no map yet: publish a nav_msgs/OccupancyGrid on map, an '
                           'elevation image with elevation.resolution, or set dem_path or '
                           'scenario_path')
-        env = fuse(source, peaks=settings.peaks, no_fly=settings.no_fly)
         start, problem = _resolve_start(snap, env, settings)
         if problem is not None:
             return failed(*problem)
@@ -604,15 +670,18 @@ class PlannerNode(LifecycleNode):
                 config = config.replace(ceiling_m=ceiling)
             except ValueError as exc:
                 return failed(INVALID_MAP, f'cannot raise the blocked cells to a wall: {exc}')
-            env = add_walls(env, blocked, ceiling)
+            env = self._walled(key, env, blocked, ceiling)
         out = {'env': env, 'config': config, 'start': start, 'goal': goal, 'ceiling': ceiling,
                'source': source.description}
         if job.kind == 'check':
-            candidate = job.candidate
-            report = verify_path(env, candidate.path, d_t_min=config.d_t_min,
+            candidate, points = job.candidate
+            report = verify_path(env, points, d_t_min=config.d_t_min,
                                  limits=config.limits, turn_vertices=candidate.waypoints)
             if report.ok:
-                out.update(still_safe=True, result=candidate, publishable=True)
+                out.update(still_safe=True, result=candidate, publishable=True,
+                           published=points)
+                if job.publish_if_safe:
+                    self._build_messages(out, settings)
                 return out
             self._events.put(('replanning', job, report.reason))
             self._wake()
@@ -637,12 +706,33 @@ class PlannerNode(LifecycleNode):
         result = plan(env, start, goal, config, stop_event=job.event,
                       warm_start=job.warm_start, callback=progress)
         out['result'] = result
-        # Last gate before anything is published: the path must verify on this environment.
-        out['publishable'] = bool(
-            result.success and len(result.path) >= 2
-            and verify_path(env, result.path, d_t_min=config.d_t_min, limits=config.limits,
-                            turn_vertices=result.waypoints).ok)
+        out['publishable'] = False
+        if result.success and len(result.path) >= 2 and not job.event.is_set():
+            points, problem = _publishable_points(env, result, config, settings)
+            if problem is not None:
+                out['result'] = dataclasses.replace(result, success=False, code=PATH_TOO_LONG,
+                                                    reason=problem)
+            else:
+                out.update(publishable=True, published=points)
+        self._build_messages(out, settings)
         return out
+
+    def _build_messages(self, out, settings):
+        """Build the Path and MarkerArray of a worker's outcome (worker thread)."""
+        env = out['env']
+        heights = env.terrain.heights
+        top = out['ceiling'] if out['ceiling'] is not None else (
+            float(heights.max()) + out['config'].d_t_max)
+        stamp = self.get_clock().now().to_msg()
+        common = {'frame_id': settings.frame_id, 'stamp': stamp, 'cones': env.cones,
+                  'no_fly': env.no_fly, 'z_range': (float(heights.min()), top),
+                  'line_width': max(1.0, 0.25 * env.terrain.cell_size)}
+        result = out['result']
+        out['markers_empty'] = markers_msg(path=None, waypoints=None, **common)
+        if out.get('publishable'):
+            points = out['published']
+            out['path_msg'] = path_to_msg(points, frame_id=settings.frame_id, stamp=stamp)
+            out['markers'] = markers_msg(path=points, waypoints=result.waypoints, **common)
 
     # ------------------------------------------------------------------ results (executor)
 
@@ -679,7 +769,7 @@ class PlannerNode(LifecycleNode):
         if out.get('still_safe') and not job.publish_if_safe:
             log.info(f'map update: the path of goal {job.goal["id"]} is still safe')
             self._publish_status(SUCCEEDED, 'OK', 'map updated; current path still verified',
-                                 goal=job.goal, job=job)
+                                 goal=job.goal, job=job, poses=len(out['published']))
             return
         result = out['result']
         cancelled = job.event.is_set() or result.code == CANCELLED
@@ -690,53 +780,43 @@ class PlannerNode(LifecycleNode):
             log.info(f'goal {job.goal["id"]}: the terrain changed during the plan; verifying '
                      'the result on the new terrain')
             self._start_job('check', job.goal, 'map_update', warm_start=result.path,
-                            candidate=result, publish_if_safe=True, announce_preemption=False)
+                            candidate=(result, out['published']), publish_if_safe=True,
+                            announce_preemption=False)
             return
-        if out.get('env') is not None:
-            self._publish_markers(out, result if (result.success and not cancelled) else None)
+        # The messages were built by the worker: the executor only publishes them.
+        publish = not cancelled and result.success and 'path_msg' in out
+        if 'markers_empty' in out:
+            self._pubs['markers'].publish(out['markers'] if publish else out['markers_empty'])
         if cancelled:
             self._stats['cancelled'] += 1
             log.info(f'goal {job.goal["id"]} cancelled')
             self._publish_status(CANCELLED_STATE, CANCELLED, 'plan cancelled', goal=job.goal,
                                  **extra)
             return
-        if result.success and out.get('publishable'):
+        if publish:
             extra.update(start=result.path[0], goal_xyz=result.path[-1])
-            stamp = self.get_clock().now().to_msg()
-            self._pubs['plan'].publish(
-                path_to_msg(result.path, frame_id=self._settings.frame_id, stamp=stamp))
-            self._last_success = (job.goal['id'], result)
+            self._pubs['plan'].publish(out['path_msg'])
+            self._last_success = (job.goal['id'], result, out['published'])
             self._stats['succeeded'] += 1
             latency = time.monotonic() - job.goal['received']
             log.info(f'goal {job.goal["id"]} ({job.trigger}): {result.algorithm} seed '
                      f'{result.seed}, nit {result.nit}, nfev {result.nfev}, cost '
                      f'{result.cost.get("total", math.nan):.4f}, length {result.length_m:.0f} m, '
-                     f'plan {result.runtime_s:.2f} s, goal-to-path {latency:.2f} s')
-            self._publish_status(SUCCEEDED, result.code, '', goal=job.goal, **extra)
+                     f'{len(out["published"])} poses, plan {result.runtime_s:.2f} s, '
+                     f'goal-to-path {latency:.2f} s')
+            self._publish_status(SUCCEEDED, result.code, '', goal=job.goal,
+                                 poses=len(out['published']), **extra)
             return
         reason = result.reason or 'the path failed the final verification'
+        code = result.code if not result.success else 'VERIFICATION_FAILED'
         self._stats['failed'] += 1
-        log.error(f'goal {job.goal["id"]} failed: {result.code}: {reason}')
-        self._publish_status(FAILED, result.code, reason, goal=job.goal, **extra)
-
-    def _publish_markers(self, out, result):
-        env = out['env']
-        heights = env.terrain.heights
-        top = out['ceiling'] if out['ceiling'] is not None else (
-            float(heights.max()) + out['config'].d_t_max)
-        msg = markers_msg(frame_id=self._settings.frame_id,
-                          stamp=self.get_clock().now().to_msg(),
-                          path=None if result is None else result.path,
-                          waypoints=None if result is None else result.waypoints,
-                          cones=env.cones, no_fly=env.no_fly,
-                          z_range=(float(heights.min()), top),
-                          line_width=max(1.0, 0.25 * env.terrain.cell_size))
-        self._pubs['markers'].publish(msg)
+        log.error(f'goal {job.goal["id"]} failed: {code}: {reason}')
+        self._publish_status(FAILED, code, reason, goal=job.goal, **extra)
 
     # ------------------------------------------------------------------ status, diagnostics
 
     def _publish_status(self, state, code, reason, *, goal=None, start=None, goal_xyz=None,
-                        result=None, job=None, preempted=None):
+                        result=None, job=None, preempted=None, poses=0):
         def vector(v):
             return None if v is None else [_number(x) for x in np.asarray(v, dtype=float)]
 
@@ -755,7 +835,7 @@ class PlannerNode(LifecycleNode):
                           runtime_s=_number(result.runtime_s), length_m=_number(result.length_m),
                           min_clearance_m=_number(result.min_clearance_m), nit=result.nit,
                           nfev=result.nfev, algorithm=result.algorithm, seed=result.seed,
-                          poses=len(result.path) if state == SUCCEEDED else 0)
+                          poses=poses)
             if result.where is not None:
                 status['where'] = vector(result.where)
         self._status = status
@@ -925,6 +1005,43 @@ def _merge_image(heights, blocked, image):
     merged[unknown] = np.nanmin(image)
     blocked = unknown if blocked is None else (blocked | unknown)
     return merged, blocked
+
+
+def _publishable_points(env, result, config, settings):
+    """
+    Return ``(points, None)`` to publish for a verified plan, or ``(None, reason)``.
+
+    The points are vertices of the verified dense path about ``path_spacing_m`` apart
+    (default one terrain cell), at most ``max_path_poses``; the decimated polyline is
+    verified with the plan's settings and, if a chord fails, the spacing is halved
+    until the pose cap is reached.
+    """
+    dense = np.asarray(result.path, dtype=float)
+    cap = settings.max_path_poses
+    spacing = settings.path_spacing_m or env.terrain.cell_size
+    length = float(np.linalg.norm(np.diff(dense, axis=0), axis=1).sum())
+    most = min(cap, len(dense))
+
+    def verified(keep):
+        return verify_path(env, dense[keep], d_t_min=config.d_t_min, limits=config.limits,
+                           turn_vertices=result.waypoints)
+
+    while True:
+        keep = decimate_path(dense, spacing, cap)
+        report = verified(keep)
+        if report.ok:
+            return dense[keep], None
+        if len(keep) >= most or length / spacing + 1.0 >= most:
+            break
+        spacing *= 0.5
+    if most == len(dense) and len(keep) < most:     # every vertex of the dense path
+        keep = np.arange(len(dense))
+        report = verified(keep)
+        if report.ok:
+            return dense, None
+    return None, (f'the verified path ({len(dense)} samples, {length:.0f} m) cannot be '
+                  f'published in at most max_path_poses = {cap} poses: the decimated '
+                  f'polyline fails verification ({report.reason})')
 
 
 def _with_default_altitude(point, env, agl):
