@@ -100,6 +100,7 @@ class Harness:
         self.executors, self.threads = [], []
         self.client = rclpy.create_node('tester', context=context)
         self.paths, self.statuses, self.diagnostics, self.markers = [], [], [], []
+        self.status_changed = threading.Condition()
         self.all_diagnostics = []
         c = self.client
         c.create_subscription(Path, 'plan', lambda m: self.paths.append((time.monotonic(), m)),
@@ -134,7 +135,9 @@ class Harness:
         self.threads.append(thread)
 
     def _on_status(self, msg):
-        self.statuses.append((time.monotonic(), json.loads(msg.data)))
+        with self.status_changed:
+            self.statuses.append((time.monotonic(), json.loads(msg.data)))
+            self.status_changed.notify_all()
 
     def _on_diagnostics(self, msg):
         for status in msg.status:
@@ -184,8 +187,9 @@ class Harness:
             found[:] = [s for _, s in self.statuses[since:] if predicate(s)]
             return bool(found)
 
-        assert wait_for(check, timeout), (
-            f'no matching status; got {[s for _, s in self.statuses[since:]]}')
+        with self.status_changed:               # woken by every status, no polling
+            assert self.status_changed.wait_for(check, timeout), (
+                f'no matching status; got {[s for _, s in self.statuses[since:]]}')
         return found[0]
 
     def call(self, srv_type, name, request, timeout=5.0):
@@ -661,3 +665,124 @@ def test_dem_file_replaces_the_map_topic_and_a_bad_scenario_is_reported(ros, tmp
     finally:
         ros.executors[0].remove_node(bad)
         bad.destroy_node()
+
+
+def test_every_status_reaches_a_subscriber_and_a_late_joiner_gets_the_history(ros):
+    node = ros.start_planner(SLOW)
+    ros.publish_map(_map_msg(_hill_heights()))
+    assert wait_for(lambda: node.inputs['map'], 5.0)
+    since = len(ros.statuses)
+    ros.send_goal(900.0, 100.0)
+    ros.wait_status(lambda s: s['state'] == 'planning' and s['goal_id'] == 1, since=since)
+    node.set_parameters([Parameter('max_iter', value=60)])
+    ros.send_goal(*GOAL)                 # preempts goal 1: 'cancelled' then 'planning' at once
+    ros.wait_status(lambda s: s['state'] == 'succeeded' and s['goal_id'] == 2, since=since,
+                    timeout=FAST['time_budget_s'] + 2.0)
+    seen = [(s['state'], s['goal_id']) for _, s in ros.statuses[since:]]
+    assert seen == [('planning', 1), ('cancelled', 1), ('planning', 2), ('succeeded', 2)]
+    late, done = [], threading.Event()
+
+    def on_late(msg):
+        late.append(json.loads(msg.data))
+        if len(late) >= 5:
+            done.set()
+
+    ros.client.create_subscription(String, f'/{NODE_NAME}/status', on_late, STATUS_QOS)
+    assert done.wait(5.0), late
+    assert [(s['state'], s['goal_id']) for s in late[-4:]] == seen
+
+
+def test_diagnostics_return_to_ok_after_a_rejected_goal_and_a_good_plan(ros):
+    node = ros.start_planner()
+    ros.publish_map(_map_msg(_hill_heights()))
+    assert wait_for(lambda: node.inputs['map'], 5.0)
+    t0 = time.monotonic()
+    since = len(ros.statuses)
+    ros.send_goal(math.nan, 1.0, 2.0)
+    ros.wait_status(lambda s: s['code'] == 'INVALID_GOAL', since=since)
+    assert _error_diagnostic_after(ros, t0, 'INVALID_GOAL')
+    t1 = time.monotonic()
+    ros.send_goal(*GOAL)
+    ros.wait_status(lambda s: s['state'] == 'succeeded', since=since,
+                    timeout=FAST['time_budget_s'] + 2.0)
+    assert wait_for(lambda: any(t > t1 and s.level == DiagnosticStatus.OK
+                                for t, s in ros.diagnostics), 3.0)
+    assert wait_for(lambda: ros.diagnostics[-1][1].level == DiagnosticStatus.OK, 3.0)
+
+
+def test_a_huge_goal_gives_a_bounded_verified_path_while_the_node_answers(ros):
+    node = ros.start_planner({'max_path_poses': 300, 'max_iter': 40})
+    heights = _hill_heights()
+    ros.publish_map(_map_msg(heights))
+    assert wait_for(lambda: node.inputs['map'], 5.0)
+    since = len(ros.statuses)
+    ros.send_goal(*GOAL, 1.0e6)          # no ceiling: a ~1000 km climb, ~1e5 dense samples
+    ros.wait_status(lambda s: s['state'] == 'planning', since=since)
+    result, elapsed = ros.call(GetParameters, f'/{NODE_NAME}/get_parameters',
+                               GetParameters.Request(names=['max_path_poses']), timeout=10.0)
+    assert result.values[0].integer_value == 300
+    status = ros.wait_status(lambda s: s['state'] in ('succeeded', 'failed'), since=since,
+                             timeout=30.0)
+    assert status['state'] == 'succeeded', status
+    assert wait_for(lambda: ros.paths, 5.0)
+    pts = _points(ros.paths[-1][1])
+    assert 2 <= len(pts) <= 300 and status['poses'] == len(pts)
+    assert pts[-1][2] == pytest.approx(1.0e6)
+    assert verify_path(_environment(heights), pts, d_t_min=10.0).ok
+    chords = np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()
+    assert 0.99 * status['length_m'] <= chords <= status['length_m'] * (1 + 1e-9)
+    markers = [m for m in ros.markers if len(m.markers) > 1]
+    assert wait_for(lambda: any(len(m.markers[1].points) == len(pts)
+                                for m in ros.markers if len(m.markers) > 1), 3.0), markers
+    print(f'\nz = 1e6 goal: {len(pts)} poses for {status["length_m"] / 1e3:.0f} km; '
+          f'parameter get while planning {elapsed * 1e3:.0f} ms')
+
+
+def test_the_environment_is_built_once_per_map_and_shared_by_goals(ros):
+    node = ros.start_planner()
+    ros.publish_map(_map_msg(_hill_heights()))
+    assert wait_for(lambda: node.inputs['map'], 5.0)
+    envs = []
+    for goal in (GOAL, (900.0, 100.0)):
+        since = len(ros.statuses)
+        ros.send_goal(*goal)
+        ros.wait_status(lambda s: s['state'] == 'succeeded', since=since,
+                        timeout=FAST['time_budget_s'] + 2.0)
+        envs.append(node._env_cache[2])
+    assert envs[0] is envs[1]
+    since = len(ros.statuses)
+    ros.publish_map(_map_msg(_hill_heights() + 1.0))
+    ros.send_goal(*GOAL)
+    ros.wait_status(lambda s: s['state'] == 'succeeded' and s['trigger'] == 'goal',
+                    since=since, timeout=2 * FAST['time_budget_s'] + 2.0)
+    assert node._env_cache[2] is not envs[0]
+    assert node._env_cache[2].terrain.heights.max() == envs[0].terrain.heights.max() + 1.0
+
+
+def test_rotated_maps_absurd_heights_and_images_are_refused_with_a_reason(ros):
+    heights = _hill_heights()
+    node = ros.start_planner()
+
+    def refused(publish, reason_part):
+        since = len(ros.statuses)
+        publish()
+        status = ros.wait_status(lambda s: s['state'] == 'failed', since=since)
+        assert status['code'] == 'INVALID_MAP' and reason_part in status['reason'], status
+
+    tilted = _map_msg(heights)
+    tilted.info.origin.orientation.z = math.sin(math.radians(0.16) / 2)
+    tilted.info.origin.orientation.w = math.cos(math.radians(0.16) / 2)
+    refused(lambda: ros.publish_map(tilted), 'is rotated (yaw 0.16 deg')
+    tilted.info.origin.orientation.z = 0.0
+    tilted.info.origin.orientation.x = math.sin(math.radians(1.0) / 2)
+    tilted.info.origin.orientation.w = math.cos(math.radians(1.0) / 2)
+    refused(lambda: ros.publish_map(tilted), 'is tilted (roll 1 deg, pitch 0 deg')
+    ros.publish_map(_map_msg(heights))
+    assert wait_for(lambda: node.inputs['map'], 5.0)
+    for value in (3e38, -3e38):
+        image = array_to_image(np.full((NY, NX), value))
+        refused(lambda: ros.image_pub.publish(image), 'heights must be within +-100000 m')
+    assert not node.inputs['elevation']
+    assert node.set_parameters([Parameter('elevation_scale_m', value=5000.0)])[0].successful
+    refused(lambda: ros.publish_map(_map_msg(heights + 1.0)), 'exceed +-100000 m')
+    assert all(s['code'] != 'INTERNAL_ERROR' for _, s in ros.statuses)
