@@ -96,6 +96,9 @@ JOIN_TIMEOUT_S = 5.0
 PROGRESS_LOG_PERIOD_S = 2.0
 #: Longest stretch of optimizer iterations between two voluntary GIL releases.
 YIELD_PERIOD_S = 0.0005
+#: Largest accepted |altitude| of a goal or start in metres (1000 km, far above any UAV):
+#: the planner samples the path densely, so its memory grows with the altitude.
+MAX_ABS_ALTITUDE_M = 1.0e6
 #: Statuses kept in :attr:`PlannerNode.recent_statuses`.
 STATUS_HISTORY = 64
 #: Statuses the ``~/status`` topic keeps for (late-joining) subscribers.
@@ -643,6 +646,9 @@ class PlannerNode(LifecycleNode):
                           f'frame {settings.frame_id!r} (no tf2: send goals in that frame)')
         if not np.all(np.isfinite(goal)):
             return failed(INVALID_GOAL, f'goal position must be finite, got {goal.tolist()}')
+        if abs(goal[2]) > MAX_ABS_ALTITUDE_M:
+            return failed(INVALID_GOAL, f'goal altitude {goal[2]:.6g} m is beyond '
+                          f'+-{MAX_ABS_ALTITUDE_M:g} m')
         try:
             source, env, key = self._environment(snap)
         except ValueError as exc:
@@ -1068,6 +1074,9 @@ def _resolve_start(snap, env, settings):
         if not np.all(np.isfinite(xyz)):
             return None, (INVALID_START, f'{origin} position must be finite, got '
                           f'{np.asarray(xyz).tolist()}')
+        if abs(xyz[2]) > MAX_ABS_ALTITUDE_M:
+            return None, (INVALID_START, f'{origin} altitude {xyz[2]:.6g} m is beyond '
+                          f'+-{MAX_ABS_ALTITUDE_M:g} m')
         if origin == 'odom':
             return np.asarray(xyz, dtype=float), None
         return _with_default_altitude(xyz, env, settings.default_altitude_agl_m), None
