@@ -6,11 +6,12 @@ Memory of the planner node over many goals on large, changing maps.
 Runs a PlannerNode in this process (one private rclpy Context and ROS domain), cycles
 ``--maps`` different ``--size`` x ``--size`` elevation OccupancyGrids (25 M cells by
 default; the next one is published on ``map`` every ``--goals-per-map`` goals) and
-sends ``--goals`` goals, each waited for until its final status.  Prints JSON: the resident set size after the
-first goal and after the last, their ratio (target <= 1.5: the node must not keep a
-terrain copy per goal), the peak RSS, the final status counts and timings, and the RSS every 10 goals.
+sends ``--goals`` goals, each waited for until its final status.  Prints JSON: the
+resident set size after the first goal and after the last, their ratio (target <= 1.5:
+the node must not keep a terrain copy per goal), the peak RSS, the final status counts
+and timings, and the RSS every 10 goals.
 
-Example (a few minutes on 2 cores)::
+Example (10-20 minutes on 2 shared cores)::
 
     nice -n 10 .venv/bin/python scripts/bench_node_memory.py --goals 100
 """
@@ -20,48 +21,30 @@ import array
 import collections
 import json
 import os
+from pathlib import Path
 import sys
 import threading
 import time
 
-from agwo_planner.ros.conversions import heights_to_occupancy_grid
-from agwo_planner.ros.planner_node import PlannerNode, STATUS_QOS
-import domain_coordinator
-from geometry_msgs.msg import PoseStamped
-from nav_msgs.msg import OccupancyGrid
-import numpy as np
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import MultiThreadedExecutor
-from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from std_msgs.msg import String
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test'))
+
+from agwo_planner.ros.conversions import heights_to_occupancy_grid  # noqa: E402
+from agwo_planner.ros.planner_node import PlannerNode, STATUS_QOS  # noqa: E402
+import domain_coordinator  # noqa: E402
+from geometry_msgs.msg import PoseStamped  # noqa: E402
+from nav_msgs.msg import OccupancyGrid  # noqa: E402
+import numpy as np  # noqa: E402
+import rclpy  # noqa: E402
+from rclpy.context import Context  # noqa: E402
+from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from ros_fuzzkit import rss_mb  # noqa: E402
+from std_msgs.msg import String  # noqa: E402
 
 MAP_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 FINAL = ('succeeded', 'failed', 'cancelled')
-
-
-def rss_mb(field='VmRSS'):
-    """
-    Return a memory figure of this process from /proc/self/status, in MB.
-
-    Parameters
-    ----------
-    field : str
-        ``VmRSS`` (current resident set) or ``VmHWM`` (peak).
-
-    Returns
-    -------
-    float
-        Megabytes.
-
-    """
-    with open('/proc/self/status') as f:
-        for line in f:
-            if line.startswith(field + ':'):
-                return int(line.split()[1]) / 1024.0
-    raise ValueError(f'{field} not in /proc/self/status')
 
 
 def make_map(size, resolution, variant):
