@@ -36,10 +36,9 @@ from nav_msgs.msg import OccupancyGrid  # noqa: E402
 import numpy as np  # noqa: E402
 import rclpy  # noqa: E402
 from rclpy.context import Context  # noqa: E402
-from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
-from ros_fuzzkit import rss_mb  # noqa: E402
+from ros_fuzzkit import rss_mb, spin_in_threads  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
 MAP_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -136,14 +135,7 @@ def main(argv=None):
         client.create_subscription(String, '/agwo_planner/status', on_status, STATUS_QOS)
         map_pub = client.create_publisher(OccupancyGrid, 'map', MAP_QOS)
         goal_pub = client.create_publisher(PoseStamped, 'goal_pose', 10)
-        executors, threads = [], []
-        for n in (node, client):
-            executor = MultiThreadedExecutor(context=context)
-            executor.add_node(n)
-            thread = threading.Thread(target=executor.spin, daemon=True)
-            thread.start()
-            executors.append(executor)
-            threads.append(thread)
+        stop = spin_in_threads(context, (node, client))
         out = {'goals': args.goals, 'map_cells': args.size ** 2, 'maps': args.maps,
                'goals_per_map': args.goals_per_map, 'map_changes': 0}
         try:
@@ -191,13 +183,7 @@ def main(argv=None):
             out['goal_to_answer_s'] = {'median': round(float(np.median(times)), 3),
                                        'max': round(float(np.max(times)), 3)}
         finally:
-            for executor in executors:
-                executor.shutdown()
-            node.destroy_node()
-            client.destroy_node()
-            rclpy.shutdown(context=context)
-            for thread in threads:
-                thread.join(10.0)
+            stop()
     print(json.dumps(out, indent=2))
     return 0
 

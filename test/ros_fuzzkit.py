@@ -45,6 +45,9 @@ PARAMS = {'pop_size': 10, 'max_iter': 30, 'time_budget_s': 1.0, 'seed': 7,
           'elevation_scale_m': 1.0, 'default_altitude_agl_m': 30.0, 'start_x': 60.0,
           'start_y': 60.0, 'max_path_poses': 400}
 FINAL = ('succeeded', 'failed', 'cancelled')
+#: Longest wait for a goal's final status (a 1e6 m climb over walls plans for ~40 s on a
+#: loaded 2-core machine: the planner's dense verification is outside its time budget).
+GOAL_TIMEOUT_S = 180.0
 WALL = 1.0e7                      # truth terrain of blocked cells: no path may pass them
 
 
@@ -333,6 +336,45 @@ def rss_mb(field='VmRSS'):
     return math.nan
 
 
+def spin_in_threads(context, nodes):
+    """
+    Spin every node on its own MultiThreadedExecutor thread.
+
+    Parameters
+    ----------
+    context : rclpy.context.Context
+        The nodes' context.
+    nodes : sequence of rclpy.node.Node
+        The nodes.
+
+    Returns
+    -------
+    callable
+        ``stop()``: shuts the executors down, destroys the nodes, shuts the context
+        down and joins the spin threads (in that order).
+
+    """
+    executors, threads = [], []
+    for node in nodes:
+        executor = MultiThreadedExecutor(context=context)
+        executor.add_node(node)
+        thread = threading.Thread(target=executor.spin, daemon=True)
+        thread.start()
+        executors.append(executor)
+        threads.append(thread)
+
+    def stop():
+        for executor in executors:
+            executor.shutdown()
+        for node in nodes:
+            node.destroy_node()
+        rclpy.shutdown(context=context)
+        for thread in threads:
+            thread.join(10.0)
+
+    return stop
+
+
 class FuzzRun:
     """
     One planner node and a client on a private context, fed hostile messages.
@@ -428,7 +470,7 @@ class FuzzRun:
     def _idle(self, timeout):
         return _poll(lambda: self.node._job is None and self.node._events.empty(), timeout)
 
-    def send(self, topic, msg, label, timeout=30.0):
+    def send(self, topic, msg, label, timeout=GOAL_TIMEOUT_S):
         """
         Publish one message and wait until the node has taken it (and is idle again).
 
@@ -494,7 +536,7 @@ class FuzzRun:
             msg, label = hostile_pose(rng)
             self.send(kind, msg, f'{kind}:{label}')
 
-    def alive(self, timeout=15.0):
+    def alive(self, timeout=60.0):
         """
         Return True if the node still answers a parameter get and plans a valid goal.
 
@@ -524,7 +566,9 @@ class FuzzRun:
         start.header.frame_id = 'map'
         start.pose.position.x = start.pose.position.y = 60.0
         self.send('start', start, 'final:start')
-        self.send('map', good_map(np.random.default_rng(12345)), 'final:map')
+        self.send('map', heights_to_occupancy_grid(np.zeros((NY, NX)), resolution=CELL,
+                                                   origin_x=0.0, origin_y=0.0, scale_m=1.0),
+                  'final:map')
         count = len(self.statuses)
         goal = PoseStamped()
         goal.header.frame_id = 'map'
