@@ -590,13 +590,14 @@ class PlannerNode(LifecycleNode):
         except Exception:                 # noqa: B902 - node already destroyed at shutdown
             pass
 
-    def _environment(self, snap):
+    def _environment(self, snap, cancelled):
         """
         Return ``(source, env, key)`` of the snapshot's terrain, built once per input.
 
         Runs in a worker.  The environment is cached for the input versions and the
         terrain settings of ``snap``; a new input replaces the cache (the old arrays are
-        freed once no running plan holds them), so goals never copy the terrain.
+        freed once no running plan holds them), so goals never copy the terrain.  A
+        preempted job (``cancelled`` set) does not build one: ``(None, None, None)``.
         """
         settings = snap['settings']
         key = (tuple(None if snap[k] is None else snap[k][0] for k in ('map', 'image', 'file')),
@@ -607,6 +608,8 @@ class PlannerNode(LifecycleNode):
             cached = self._env_cache
             if cached is not None and cached[0] == key:
                 return cached[1], cached[2], key
+            if cancelled.is_set():
+                return None, None, None
             # drop the old terrain before building the new one (halves the peak memory)
             self._env_cache = self._walled_cache = None
             del cached
@@ -650,9 +653,11 @@ class PlannerNode(LifecycleNode):
             return failed(INVALID_GOAL, f'goal altitude {goal[2]:.6g} m is beyond '
                           f'+-{MAX_ABS_ALTITUDE_M:g} m')
         try:
-            source, env, key = self._environment(snap)
+            source, env, key = self._environment(snap, job.event)
         except ValueError as exc:
             return failed(INVALID_MAP, str(exc))
+        if key is None:
+            return failed(CANCELLED, 'plan cancelled')
         if source is None:
             return failed(NO_MAP, 'no map yet: publish a nav_msgs/OccupancyGrid on map, an '
                           'elevation image with elevation.resolution, or set dem_path or '
