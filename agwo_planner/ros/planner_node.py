@@ -8,19 +8,22 @@ Inputs: ``map`` (nav_msgs/OccupancyGrid, reliable + transient local), ``elevatio
 ``odom`` (nav_msgs/Odometry), or a DEM / scenario file named by a parameter.
 Outputs: ``plan`` (nav_msgs/Path, only verified paths), ``~/markers``
 (visualization_msgs/MarkerArray), ``~/status`` (std_msgs/String holding JSON,
-transient local), ``/diagnostics`` (diagnostic_msgs/DiagnosticArray); services
-``~/replan`` and ``~/cancel`` (std_srvs/Trigger).  Parameters: :mod:`.params`.
+reliable, transient local, depth :data:`STATUS_DEPTH`), ``/diagnostics``
+(diagnostic_msgs/DiagnosticArray); services ``~/replan`` and ``~/cancel``
+(std_srvs/Trigger).  Parameters: :mod:`.params`.
 
 Threading: every plan runs in its own ``threading.Thread`` with a
 ``threading.Event`` for cooperative cancellation (checked by the optimizer every
 iteration).  A new goal sets the running plan's event and starts a new thread at
-once; the old thread's result is dropped.  Workers hand their results back through
-a ``queue.Queue`` and a guard condition; the guard condition's callback (on an
-executor thread, in the same mutually exclusive callback group as the input
-callbacks) publishes.  The diagnostics timer has its own callback group, so it and
-the parameter services stay responsive while a plan runs; the worker also releases
-the GIL every half millisecond, without which the executor threads wait for the
-interpreter's 5 ms switch interval at every hand-over.
+once; the old thread's result is dropped.  Workers build the environment (once per
+input version, shared by later goals), plan, decimate and re-verify the path, and
+build the Path and MarkerArray messages; they hand them back through a
+``queue.Queue`` and a guard condition, whose callback (on an executor thread, in the
+same mutually exclusive callback group as the input callbacks) only publishes.  The
+diagnostics timer has its own callback group, so it and the parameter services stay
+responsive while a plan runs; the worker also releases the GIL every half
+millisecond, without which the executor threads wait for the interpreter's 5 ms
+switch interval at every hand-over.
 
 Map updates: an identical map is ignored.  When a new map (or elevation image)
 arrives while idle, the current path is re-verified on it in a worker and, if it is
