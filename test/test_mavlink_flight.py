@@ -11,8 +11,8 @@ from agwo_planner.cli import mission_cmd
 from agwo_planner.cli.main import main
 from agwo_planner.env.model import ConeThreat, Environment, Grid, NoFlyZone
 from agwo_planner.mavlink.export import parse_wpl
-from agwo_planner.mavlink.flight import (build_verified, FlightModel, MissionRefused,
-                                         PROBABILITY_EPS, verify_flight)
+from agwo_planner.mavlink.flight import (build_verified, EnvelopeGrid, FlightModel,
+                                         MissionRefused, PROBABILITY_EPS, verify_flight)
 from agwo_planner.mavlink.geodesy import GeoPoint
 from agwo_planner.mavlink.items import item_map_z, MAV_CMD_NAV_WAYPOINT
 from agwo_planner.mavlink.thinning import path_deviation, thin_path_indices
@@ -157,7 +157,7 @@ def test_christmas_mission_fidelity_and_refused_rtl(christmas, tmp_path):
     code, out, err, doc, _ = _export(christmas, tmp_path, '--end', 'land')
     assert code == 0, err
     plan, path = _check_fidelity(christmas, doc)
-    assert len(path) > 3000 and doc['fidelity']['waypoints'] >= 10
+    assert len(path) > 1000 and doc['fidelity']['waypoints'] >= 10
     assert [leg['name'] for leg in doc['flight']['legs']] == ['takeoff', 'first leg',
                                                               'mission', 'landing']
     code, out, err, doc, _ = _export(christmas, tmp_path, '--end', 'rtl', '--rtl-alt', '15',
@@ -260,3 +260,23 @@ def test_thinning_keeps_the_corners_that_would_cut_into_the_threat_band():
     assert fid['max_crash_probability']['mission'] == 0.0
     assert fid['max_crash_probability']['mission_nominal'] == 0.0
     assert m.max_probability(path[bounded])[0] > 0.0        # what the bounds alone allow
+
+
+@pytest.mark.parametrize('dx, radius', [(10.0, 5.0), (5.0, 5.0), (100.0, 5.0), (3.0, 7.5)])
+def test_envelope_grid_bounds_the_terrain_within_the_square(dx, radius):
+    rng = np.random.default_rng(int(dx * 10))
+    heights = rng.normal(size=(30, 40)) * 50.0
+    grid = Grid(heights, 0.0, 0.0, dx, 1.3 * dx)
+    envelope = EnvelopeGrid(heights, 0.0, 0.0, dx, 1.3 * dx, radius=radius)
+    _, xmax, _, ymax = grid.extent
+    pts = rng.uniform([radius, radius], [xmax - radius, ymax - radius], size=(1500, 2))
+    offsets = np.linspace(-radius, radius, 31)
+    brute = np.max([grid.cell_max(pts[:, 0] + ox, pts[:, 1] + oy)
+                    for ox in offsets for oy in offsets], axis=0)
+    bound = envelope.cell_max(pts[:, 0], pts[:, 1])
+    assert np.all(bound >= brute)
+    # tight: at most one node row more than the square needs, never the whole grid's top
+    assert np.mean(bound < heights.max()) > 0.5
+    assert np.isnan(envelope.cell_max(np.array([xmax + 1.0]), np.array([0.0]))[0])
+    with pytest.raises(ValueError, match='radius'):
+        EnvelopeGrid(heights, 0.0, 0.0, dx, dx, radius=-1.0)

@@ -13,8 +13,10 @@ straight lines, so every leg is checked with a track envelope around it (default
 conservatively:
 
 * terrain: clearance ``>= d_t_min + v`` above the highest fused terrain within ``h``
-  (the terrain grid dilated by ``ceil(h / cell)`` nodes, then the verifier's
-  highest-cell-corner rule);
+  (:class:`EnvelopeGrid`: the verifier's highest-cell-corner rule taken over every
+  cell that the square of half-width ``h`` around a point touches; the eq. 2 peaks are
+  on that grid at its nodes, within the sampling error ``from_dem`` guarantees, and
+  analytic at the nominal track);
 * no-fly zones grown by ``h`` in radius and ``v`` up and down; ceiling lowered by ``v``;
 * threat: the eq. 7 crash probability at the worst point of the envelope (``h`` closer
   to each cone axis, ``v`` lower), which must not exceed the verified path's (scored the
@@ -131,14 +133,71 @@ def _num(value):
     return value if math.isfinite(value) else None
 
 
-def _dilate(grid, radius):
-    """Return ``grid`` with every node raised to the highest node within ``ceil(r / cell)``."""
-    ri, rj = int(math.ceil(radius / grid.dx)), int(math.ceil(radius / grid.dy))
-    if ri == 0 and rj == 0:
+@dataclass(frozen=True)
+class EnvelopeGrid(Grid):
+    """
+    A terrain grid whose upper bound covers a horizontal square around every point.
+
+    :meth:`cell_max` returns the highest node of a node window that holds every cell
+    the square of half-width ``radius`` centred on the point touches: the window starts
+    at the cell of the square's south-west corner and spans ``ceil(2 r / cell) + 2``
+    nodes per axis (a sliding maximum computed once), so a clearance measured against it
+    holds for every position within ``radius`` of the nominal one, at the cost of at
+    most one extra node row.  Heights and bilinear queries are the grid's own.
+
+    Attributes
+    ----------
+    radius : float
+        Half-width of the square in metres (>= 0).
+
+    """
+
+    radius: float = 0.0
+
+    def __post_init__(self):
+        super().__post_init__()
+        radius = float(self.radius)
+        if not math.isfinite(radius) or radius < 0:
+            raise ValueError(f'radius must be finite and >= 0, got {self.radius!r}')
+        object.__setattr__(self, 'radius', radius)
+        top = self.heights
+        for axis, cell in ((1, self.dx), (0, self.dy)):
+            width = int(math.ceil(2.0 * radius / cell)) + 2
+            # window [i, i + width - 1] (origin -(width // 2)); nearest beyond the edge
+            top = ndimage.maximum_filter1d(top, width, axis=axis, mode='nearest',
+                                           origin=-(width // 2))
+        top.setflags(write=False)
+        object.__setattr__(self, '_window_max', top)
+
+    def cell_max(self, x, y):
+        """
+        Return the highest node of the cells within ``radius`` of each point; NaN outside.
+
+        Parameters
+        ----------
+        x, y : array_like
+            Coordinates in metres.
+
+        Returns
+        -------
+        numpy.ndarray
+            Upper bounds of the terrain height within the square around each point.
+
+        """
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        ny, nx = self.heights.shape
+        fx = np.nan_to_num((x - self.radius - self.x0) / self.dx, nan=0.0)
+        fy = np.nan_to_num((y - self.radius - self.y0) / self.dy, nan=0.0)
+        i = np.clip(np.floor(fx), 0, nx - 1).astype(np.intp)
+        j = np.clip(np.floor(fy), 0, ny - 1).astype(np.intp)
+        return np.where(self.contains(x, y), self._window_max[j, i], np.nan)
+
+
+def _envelope_grid(grid, radius):
+    """Return ``grid`` as an :class:`EnvelopeGrid` of half-width ``radius``."""
+    if radius <= 0.0:
         return grid
-    heights = ndimage.maximum_filter(grid.heights, size=(2 * rj + 1, 2 * ri + 1),
-                                     mode='nearest')
-    return Grid(heights, grid.x0, grid.y0, grid.dx, grid.dy)
+    return EnvelopeGrid(grid.heights, grid.x0, grid.y0, grid.dx, grid.dy, radius=radius)
 
 
 class FlightModel:
@@ -184,7 +243,7 @@ class FlightModel:
         self.spacing = float(spacing) if spacing else 0.5 * env.terrain.cell_size
         zones = tuple(NoFlyZone(z.x, z.y, z.radius + self.h, z.z_min - self.v,
                                 z.z_max + self.v) for z in env.no_fly)
-        self.envelope_env = replace(env, terrain=_dilate(env.terrain, self.h), no_fly=zones)
+        self.envelope_env = replace(env, terrain=_envelope_grid(env.terrain, self.h), no_fly=zones)
 
     # ---------------------------------------------------------------- single checks
     def _limits(self, vertical):
