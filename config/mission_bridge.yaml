@@ -92,7 +92,7 @@ mission_bridge:
     fuel_weight: 1.0                # eq. 4 weights (mission cost vs the Path's)
     threat_weight: 10.0
     fuel_per_km: 1.0
-    algorithm: agwo3                # planner settings of the return path (end_action return)
+    algorithm: agwo2r               # planner settings of the return path (end_action return)
     pop_size: 30
     max_iter: 500
     seed: -1                        # -1 = drawn per return plan (a scenario sets its own)
