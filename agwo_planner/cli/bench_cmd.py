@@ -13,7 +13,6 @@ that ``agwo --help`` stays fast.
 
 import json
 import os
-from pathlib import Path
 import sys
 
 
@@ -131,16 +130,12 @@ def _add_speed_parser(bench_sub):
 
 
 def _check_output_paths(args):
+    from agwo_planner.cli.main import check_output_dir, check_output_file
+
     if args.json is not None:
-        parent = Path(args.json).expanduser().resolve().parent
-        if not parent.is_dir():
-            raise ValueError(f'--json: directory {str(parent)!r} does not exist')
-        if Path(args.json).is_dir():
-            raise ValueError(f'--json: {args.json!r} is a directory, expected a file name')
+        check_output_file(args.json, '--json')
     if args.plot is not None:
-        plot = Path(args.plot)
-        if plot.exists() and not plot.is_dir():
-            raise ValueError(f'--plot: {args.plot!r} exists and is not a directory')
+        check_output_dir(args.plot, '--plot')
 
 
 def _checked_workers(args):

@@ -43,7 +43,11 @@ def run_demo(args):
         0 when a verified path was found, 1 otherwise.
 
     """
+    from agwo_planner.cli.main import check_output_dir
+
+    check_output_dir(args.out, '--out')
     out = Path(args.out)
+    out.mkdir(exist_ok=True)                # the folder the user asked for, not its parents
     plan_args = argparse.Namespace(
         scenario=None, dem=None, start=None, goal=None, start_geo=None, goal_geo=None,
         h_min=0.0, algorithm=None, preset=None, seed=args.seed, iters=None, pop=None,

@@ -7,6 +7,7 @@ Exit codes: 0 a verified path was found, 1 no safe path was found, 2 bad input.
 """
 
 import json
+import math
 from pathlib import Path
 import sys
 
@@ -97,7 +98,7 @@ def parse_triple(text, name):
         values = tuple(float(v) for v in text.split(','))
     except ValueError:
         values = ()
-    if len(values) != 3 or not all(abs(v) < float('inf') for v in values):
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
         raise ValueError(f'{name} must be three finite numbers "a,b,c", got {text!r}')
     return values
 
@@ -124,9 +125,12 @@ def load_problem(args):
 
     """
     from agwo_planner.env.scenario import load_scenario, packaged_scenario_path
+    from agwo_planner.limits import MAX_ABS_M
 
     if args.scenario and args.dem:
         raise ValueError('give either --scenario or --dem, not both')
+    if not (math.isfinite(args.h_min) and 0.0 <= args.h_min <= MAX_ABS_M):
+        raise ValueError(f'--h-min must be within [0, {MAX_ABS_M:g}] m, got {args.h_min}')
     georef = None
     if args.dem:
         from agwo_planner.env.raster import load_raster
@@ -292,16 +296,22 @@ def run_plan(args):
         0 success, 1 no safe path, 2 bad input.
 
     """
+    from agwo_planner.cli.main import check_output_dir, check_output_file
+    from agwo_planner.limits import check_plan_request
     from agwo_planner.planning.planner import plan, PlannerConfig
 
+    if args.json:
+        check_output_file(args.json, '--json')      # outputs checked before any work
+    if args.plot:
+        check_output_dir(args.plot, '--plot')
     env, start, goal, options, source = load_problem(args)
     config = PlannerConfig.from_dict(options)
+    check_plan_request(env, start, goal, config)
     result = plan(env, start, goal, config)
     if not args.quiet:
         print_summary(result, env)
     if args.json:
         doc = plan_to_json(result, env, start, goal, config, source)
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(doc, indent=1), encoding='utf-8')
         if not args.quiet:
             print(f'  wrote {args.json}')

@@ -40,6 +40,7 @@ import os
 from typing import Optional, Tuple
 
 from agwo_planner.env.model import Environment, Grid
+from agwo_planner.limits import check_grid_cells, MAX_ABS_M, MIN_CELL_M
 import numpy as np
 import rasterio
 from rasterio.crs import CRS
@@ -336,6 +337,11 @@ def _load(ds, path, band, target_resolution, bounds, assume_crs, resampling, nod
         if window is None or window.width < 2 or window.height < 2:
             raise ValueError(f'bounds {bounds} do not cover at least 2 x 2 cells of raster '
                              f'{path!r} (its bounds are {tuple(ds.bounds)})')
+    # every size check uses the metadata only: nothing is read before the grid is known to fit
+    _check_extent(src_t, window, crs, unit, path)
+    check_grid_cells(int(window.height), int(window.width), f'raster {path!r}',
+                     '; crop it with bounds, or make a coarser copy first (gdalwarp -tr '
+                     '<cell> -r max)')
     data = ds.read(band, window=window, masked=True).astype(np.float64)
     win_t = ds.window_transform(window)
     heights = np.ma.filled(data, np.nan)
@@ -381,6 +387,8 @@ def _warp(heights, src_t, src_crs, dst_crs, unit, resolution_m, resampling, path
         left, bottom, right, top = transform_bounds(
             src_crs, dst_crs, *array_bounds(rows, cols, src_t), densify_pts=51)
     res = resolution_m / unit                            # in CRS units
+    check_grid_cells((top - bottom) / res, (right - left) / res,
+                     f'raster {path!r} at {resolution_m:g} m cells', '; use a larger resolution')
     width = int(math.floor((right - left) / res + 1e-9))
     height = int(math.floor((top - bottom) / res + 1e-9))
     if width < 2 or height < 2:
@@ -410,6 +418,26 @@ def _warp(heights, src_t, src_crs, dst_crs, unit, resolution_m, resampling, path
     if not np.any(np.isfinite(out)):
         raise ValueError(f'raster {path!r} has no valid cells after reprojection')
     return out, dst_t
+
+
+def _check_extent(src_t, window, crs, unit, path):
+    """Raise ValueError when the cells or the extent of the window are out of the limits."""
+    sizes = (math.hypot(src_t.a, src_t.d), math.hypot(src_t.b, src_t.e))
+    if not all(math.isfinite(v) and v > 0 for v in sizes):
+        raise ValueError(f'raster {path!r} has a degenerate geotransform (cell size {sizes})')
+    if crs.is_geographic:
+        if max(sizes) * max(window.width, window.height) > 360.0:
+            raise ValueError(f'raster {path!r} spans more than 360 degrees')
+        if min(sizes) * 111_320.0 < MIN_CELL_M:
+            raise ValueError(f'raster {path!r}: cells of {min(sizes):.3g} degrees are smaller '
+                             f'than the limit of {MIN_CELL_M} m')
+        return
+    cell_m = [v * unit for v in sizes]
+    extent_m = max(cell_m) * max(window.width, window.height)
+    if min(cell_m) < MIN_CELL_M or extent_m > MAX_ABS_M:
+        raise ValueError(f'raster {path!r}: cells of {min(cell_m):.3g} x {max(cell_m):.3g} m '
+                         f'over {extent_m:.3g} m; allowed are cells of at least {MIN_CELL_M} m '
+                         f'and an extent of at most {MAX_ABS_M:g} m')
 
 
 def _native_resolution_m(src_t, crs, dst_crs, unit, rows, cols):

@@ -64,7 +64,11 @@ from typing import Optional, Tuple
 
 from agwo_planner.env.model import ConeThreat, Environment, GaussianPeak, NoFlyZone
 from agwo_planner.env.raster import load_raster, NODATA_FILLS, parse_crs, RasterDEM
-from agwo_planner.env.synthetic import flat_dem, MAX_NODES, synthetic_dem
+from agwo_planner.env.synthetic import flat_dem, synthetic_dem
+from agwo_planner.limits import (check_grid_cells, check_threat_fusion, MAX_ABS_M, MAX_ITER,
+                                 MAX_POP_SIZE, MAX_SCENARIO_BYTES, MAX_SEED, MAX_TEXT_CHARS,
+                                 MAX_THREATS, MAX_TIME_BUDGET_S, MAX_WAYPOINTS, MAX_YAML_DEPTH,
+                                 shown)
 from agwo_planner.optim.registry import canonical_name
 import numpy as np
 from rasterio.enums import Resampling
@@ -132,7 +136,7 @@ class ScenarioError(ValueError):
         self.reason = message
         self.field = field
         self.source = source
-        super().__init__(f'{source}: {message}' if source else message)
+        super().__init__(f'{_short(source)}: {message}' if source else message)
 
 
 @dataclass(frozen=True, eq=False)
@@ -239,22 +243,45 @@ def load_scenario(path):
             file, _ = _resolve_path(text, None, 'scenario')
         else:
             file = Path(text)
-        try:
-            raw = file.read_text(encoding='utf-8')
-        except FileNotFoundError:
-            raise ScenarioError('scenario file not found') from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ScenarioError(f'scenario file cannot be read: {exc}') from None
+        raw = _read_text(file)
         try:
             data = yaml.load(raw, Loader=_UniqueKeyLoader)      # a SafeLoader subclass
         except yaml.YAMLError as exc:
             raise ScenarioError(f'invalid YAML: {_yaml_problem(exc)}') from None
+        except ValueError as exc:       # e.g. an integer of more than 4300 digits
+            raise ScenarioError(f'invalid YAML: {shown(str(exc))}') from None
         if data is None:
             raise ScenarioError('scenario file is empty')
         return scenario_from_dict(data, base_dir=file.parent, default_name=file.stem,
                                   source=str(file))
     except ScenarioError as exc:
         raise ScenarioError(exc.reason, exc.field, text) from None
+
+
+def _read_text(file):
+    """Return the text of a scenario file of at most MAX_SCENARIO_BYTES bytes."""
+    try:
+        with open(file, 'rb') as stream:
+            data = stream.read(MAX_SCENARIO_BYTES + 1)
+    except FileNotFoundError:
+        raise ScenarioError('scenario file not found') from None
+    except (OSError, ValueError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ScenarioError(f'scenario file cannot be read: {reason}') from None
+    if len(data) > MAX_SCENARIO_BYTES:
+        raise ScenarioError(f'scenario file is larger than the limit of {MAX_SCENARIO_BYTES} '
+                            'bytes')
+    try:
+        return data.decode('utf-8')
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f'scenario file cannot be read: not UTF-8 text ({exc.reason} at '
+                            f'byte {exc.start})') from None
+
+
+def _short(text):
+    """Return ``text`` (a file name) cut to at most about 160 characters."""
+    text = str(text)
+    return text if len(text) <= 160 else f'{text[:100]}...{text[-57:]}'
 
 
 def scenario_from_dict(data, *, base_dir=None, default_name='scenario', source=None):
@@ -297,6 +324,10 @@ def scenario_from_dict(data, *, base_dir=None, default_name='scenario', source=N
         origin = _geo(top['origin'], 'origin')
     h_min = _number(top.get('h_min', 0.0), 'h_min', ge=0)
     peaks = tuple(_peak(item, f'peaks[{k}]') for k, item in enumerate(_list(top, 'peaks')))
+    try:
+        check_threat_fusion(len(peaks), dem.heights.size)
+    except ValueError as exc:
+        raise ScenarioError(str(exc), 'peaks') from None
     no_fly = tuple(_no_fly(item, f'no_fly[{k}]') for k, item in enumerate(_list(top, 'no_fly')))
     cones = tuple(_cone(item, f'cones[{k}]', dem, h_min)
                   for k, item in enumerate(_list(top, 'cones')))
@@ -427,7 +458,7 @@ def packaged_scenario_path(name='paper'):
     if not file.is_file():
         available = sorted(p.stem for p in folder.glob('*.yaml'))
         raise ValueError(f'name must be a packaged scenario ({", ".join(available)}), '
-                         f'got {name!r}')
+                         f'got {shown(name)}')
     return file
 
 
@@ -446,32 +477,38 @@ def _terrain(spec, base_dir):
                                 f'terrain.{key}')
     cell = _number(spec['cell'], 'terrain.cell', gt=0)
     size = _vector(spec['size'], 'terrain.size', 2, '[width, depth] in metres')
-    nodes = []
     for k, extent in enumerate(size):
         if not extent > 0:
             raise ScenarioError(f'terrain.size[{k}] must be > 0, got {extent:g}',
                                 f'terrain.size[{k}]')
+    try:
+        check_grid_cells(size[1] / cell + 1, size[0] / cell + 1, f'terrain.cell {cell:g}',
+                         '; use a larger cell')
+    except ValueError as exc:
+        raise ScenarioError(str(exc), 'terrain.cell') from None
+    nodes = []
+    for k, extent in enumerate(size):
         n = extent / cell
         if abs(n - round(n)) > 1e-6 * max(1.0, n):
             raise ScenarioError(f'terrain.size[{k}] ({extent:g}) must be a multiple of '
                                 f'terrain.cell ({cell:g})', f'terrain.size[{k}]')
         nodes.append(int(round(n)) + 1)
     shape = (nodes[1], nodes[0])
-    if shape[0] * shape[1] > MAX_NODES:
-        raise ScenarioError(f'terrain.cell {cell:g} gives {shape[0] * shape[1]} nodes, at most '
-                            f'{MAX_NODES}; use a larger cell', 'terrain.cell')
     norm = {'type': kind, 'size': size, 'cell': cell}
     if kind == 'flat':
         norm['elevation'] = _number(spec.get('elevation', 0.0), 'terrain.elevation')
         return norm, flat_dem(shape, cell, elevation_m=norm['elevation']), None
-    norm['seed'] = _integer(spec.get('seed', 0), 'terrain.seed', ge=0)
+    norm['seed'] = _integer(spec.get('seed', 0), 'terrain.seed', ge=0, le=MAX_SEED)
     norm['relief_m'] = _number(spec.get('relief_m', 300.0), 'terrain.relief_m', ge=0)
     norm['base_m'] = _number(spec.get('base_m', 0.0), 'terrain.base_m')
     if spec.get('feature_m') is not None:
         norm['feature_m'] = _number(spec['feature_m'], 'terrain.feature_m', gt=0)
-    dem = synthetic_dem(shape, cell, rng=np.random.default_rng(norm['seed']),
-                        relief_m=norm['relief_m'], base_m=norm['base_m'],
-                        feature_m=norm.get('feature_m'))
+    try:
+        dem = synthetic_dem(shape, cell, rng=np.random.default_rng(norm['seed']),
+                            relief_m=norm['relief_m'], base_m=norm['base_m'],
+                            feature_m=norm.get('feature_m'))
+    except ValueError as exc:
+        raise ScenarioError(f'terrain: {exc}', 'terrain.feature_m') from None
     return norm, dem, None
 
 
@@ -483,7 +520,7 @@ def _raster_terrain(spec, base_dir):
     kwargs = {}
     norm = {'type': 'raster', 'path': text if how != 'relative' else str(file)}
     if 'band' in spec:
-        kwargs['band'] = norm['band'] = _integer(spec['band'], 'terrain.band', ge=1)
+        kwargs['band'] = norm['band'] = _integer(spec['band'], 'terrain.band', ge=1, le=65535)
     if spec.get('resolution') is not None:
         kwargs['target_resolution'] = norm['resolution'] = _number(
             spec['resolution'], 'terrain.resolution', gt=0)
@@ -518,43 +555,55 @@ def _raster_terrain(spec, base_dir):
 
 def _resolve_path(text, base_dir, field):
     """Return ``(absolute Path, how)``, how one of package, absolute, relative, data_dir."""
+    if len(text) > MAX_TEXT_CHARS:
+        raise ScenarioError(f'{field} has {len(text)} characters, at most {MAX_TEXT_CHARS}',
+                            field)
     if text.startswith('package://'):
         package, _, rel = text[len('package://'):].partition('/')
         if not package or not rel:
-            raise ScenarioError(f'{field} {text!r} must look like package://<package>/<path>',
-                                field)
+            raise ScenarioError(f'{field} {shown(text)} must look like '
+                                'package://<package>/<path>', field)
         try:
             found = importlib.util.find_spec(package) is not None
-        except (ImportError, ValueError):
+            file = Path(str(importlib.resources.files(package))) / rel if found else None
+        except (ImportError, ValueError, TypeError):    # TypeError: a module, not a package
             found = False
         if not found:
-            raise ScenarioError(f'{field} {text!r}: package {package!r} is not installed', field)
-        file = Path(str(importlib.resources.files(package))) / rel
-        if not file.is_file():
-            raise ScenarioError(f'{field} {text!r}: no file {str(file)!r}', field)
+            raise ScenarioError(f'{field} {shown(text)}: package {shown(package)} is not '
+                                'installed (or is a module, not a package)', field)
+        if not _is_file(file):
+            raise ScenarioError(f'{field} {shown(text)}: no file {shown(str(file))}', field)
         return file, 'package'
     expanded = os.path.expanduser(os.path.expandvars(text))
     unset = re.search(r'\$\{?(\w+)', expanded)
     if unset:
-        raise ScenarioError(f'{field} {text!r} uses the environment variable '
+        raise ScenarioError(f'{field} {shown(text)} uses the environment variable '
                             f'{unset.group(1)}, which is not set', field)
     rel = Path(expanded)
     if rel.is_absolute():
-        if not rel.is_file():
-            raise ScenarioError(f'{field}: file {expanded!r} not found', field)
+        if not _is_file(rel):
+            raise ScenarioError(f'{field}: file {shown(expanded)} not found', field)
         return rel, 'absolute'
     candidates = [((base_dir if base_dir is not None else Path.cwd()) / rel, 'relative')]
     for folder in os.environ.get(DATA_DIR_ENV, '').split(os.pathsep):
         if folder:
             candidates.append((Path(folder) / rel, 'data_dir'))
     for file, how in candidates:
-        if file.is_file():
+        if _is_file(file):
             return file.absolute(), how
-    looked = ', '.join(str(f.parent) for f, _ in candidates)
+    looked = ', '.join(shown(str(f.parent)) for f, _ in candidates)
     raise ScenarioError(
-        f'{field}: file {text!r} not found (looked in {looked}); give an absolute path, a path '
-        f'relative to the scenario file, or set {DATA_DIR_ENV} to the folder that holds it',
+        f'{field}: file {shown(text)} not found (looked in {looked}); give an absolute path, a '
+        f'path relative to the scenario file, or set {DATA_DIR_ENV} to the folder that holds it',
         field)
+
+
+def _is_file(path):
+    """Return whether ``path`` is a file; False for names the OS rejects (too long, NUL)."""
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False
 
 
 # --------------------------------------------------------------------------- threats
@@ -653,11 +702,14 @@ def _optimizer(value):
         elif key == 'encoding':
             out[key] = _string(item, path)
         elif key == 'seed':
-            out[key] = None if item is None else _integer(item, path, ge=0)
+            out[key] = None if item is None else _integer(item, path, ge=0, le=MAX_SEED)
         elif key == 'time_budget_s':
-            out[key] = None if item is None else _number(item, path, gt=0)
+            out[key] = None if item is None else _number(
+                item, path, gt=0, le=MAX_TIME_BUDGET_S)
         else:
-            out[key] = _integer(item, path, ge=1)
+            low, high = {'pop_size': (4, MAX_POP_SIZE), 'max_iter': (1, MAX_ITER),
+                         'n_waypoints': (1, MAX_WAYPOINTS)}[key]
+            out[key] = _integer(item, path, ge=low, le=high)
     return out
 
 
@@ -693,16 +745,16 @@ def _type_name(value):
 def _mapping(value, path, allowed, required=(), label=None):
     if not isinstance(value, dict):
         raise ScenarioError(f'{_where(path)} must be a mapping (key: value), got '
-                            f'{_type_name(value)} {value!r}', path or None)
+                            f'{_type_name(value)} {shown(value)}', path or None)
     prefix = f'{path}.' if path else ''
     for key in value:
         if not isinstance(key, str):
-            raise ScenarioError(f'{prefix}{key!r}: keys must be text, got {_type_name(key)}',
-                                f'{prefix}{key}')
+            raise ScenarioError(f'{prefix}{shown(key)}: keys must be text, got {_type_name(key)}',
+                                f'{prefix}{shown(key)}')
         if allowed is not None and key not in allowed:
             raise ScenarioError(
-                f'{prefix}{key} is not a known key; allowed keys of {label or _where(path)}: '
-                f'{", ".join(allowed)}', f'{prefix}{key}')
+                f'{prefix}{_short(key)} is not a known key; allowed keys of '
+                f'{label or _where(path)}: {", ".join(allowed)}', f'{prefix}{_short(key)}')
     for key in required:
         if key not in value:
             raise ScenarioError(f'{prefix}{key} is required', f'{prefix}{key}')
@@ -719,11 +771,14 @@ def _list(top, key):
     if value is None:
         return []
     if not isinstance(value, list):
-        raise ScenarioError(f'{key} must be a list, got {_type_name(value)} {value!r}', key)
+        raise ScenarioError(f'{key} must be a list, got {_type_name(value)} {shown(value)}', key)
+    if len(value) > MAX_THREATS:
+        raise ScenarioError(f'{key} has {len(value)} entries, at most {MAX_THREATS} are allowed',
+                            key)
     return value
 
 
-def _number(value, path, *, gt=None, ge=None, lt=None, le=None):
+def _number(value, path, *, gt=None, ge=None, lt=None, le=None, limit=MAX_ABS_M):
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         hint = ''
         if isinstance(value, str):
@@ -732,41 +787,52 @@ def _number(value, path, *, gt=None, ge=None, lt=None, le=None):
                 hint = ' (text, not a number: YAML reads 1e3 as text, write 1.0e3)'
             except ValueError:
                 pass
-        raise ScenarioError(f'{path} must be a number, got {_type_name(value)} {value!r}{hint}',
-                            path)
-    if not math.isfinite(value):
-        raise ScenarioError(f'{path} must be finite, got {value!r}', path)
+        raise ScenarioError(f'{path} must be a number, got {_type_name(value)} '
+                            f'{shown(value)}{hint}', path)
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ScenarioError(f'{path} must be finite, got {shown(value)}', path)
+    if abs(value) > limit:              # exact for ints of any size (no float overflow)
+        raise ScenarioError(f'{path} must be within [-{limit:g}, {limit:g}], got '
+                            f'{shown(value)}', path)
     for bound, ok, word in ((gt, lambda b: value > b, '>'), (ge, lambda b: value >= b, '>='),
                             (lt, lambda b: value < b, '<'), (le, lambda b: value <= b, '<=')):
         if bound is not None and not ok(bound):
-            raise ScenarioError(f'{path} must be {word} {bound:g}, got {value!r}', path)
+            raise ScenarioError(f'{path} must be {word} {bound:g}, got {shown(value)}', path)
     return float(value)
 
 
-def _integer(value, path, *, ge=None):
+def _integer(value, path, *, ge=None, le=MAX_SEED):
     if isinstance(value, bool) or not isinstance(value, int):
-        raise ScenarioError(f'{path} must be an integer, got {_type_name(value)} {value!r}', path)
+        raise ScenarioError(f'{path} must be an integer, got {_type_name(value)} '
+                            f'{shown(value)}', path)
     if ge is not None and value < ge:
-        raise ScenarioError(f'{path} must be >= {ge}, got {value!r}', path)
+        raise ScenarioError(f'{path} must be >= {ge}, got {shown(value)}', path)
+    if value > le:
+        raise ScenarioError(f'{path} must be within [{ge}, {le}], got {shown(value)}', path)
     return int(value)
 
 
 def _string(value, path, empty=False):
     if not isinstance(value, str) or (not empty and not value.strip()):
         raise ScenarioError(f'{path} must be {"" if empty else "non-empty "}text, got '
-                            f'{_type_name(value)} {value!r}', path)
+                            f'{_type_name(value)} {shown(value)}', path)
+    if len(value) > MAX_TEXT_CHARS:
+        raise ScenarioError(f'{path} has {len(value)} characters, at most {MAX_TEXT_CHARS}',
+                            path)
     return value
 
 
 def _choice(value, path, choices):
     if not isinstance(value, str) or value not in choices:
-        raise ScenarioError(f'{path} must be one of {", ".join(choices)}, got {value!r}', path)
+        raise ScenarioError(f'{path} must be one of {", ".join(choices)}, got {shown(value)}',
+                            path)
     return value
 
 
 def _vector(value, path, n, what):
     if not isinstance(value, (list, tuple)) or len(value) != n:
-        raise ScenarioError(f'{path} must be a list of {n} numbers {what}, got {value!r}', path)
+        raise ScenarioError(f'{path} must be a list of {n} numbers {what}, got {shown(value)}',
+                            path)
     return [_number(v, f'{path}[{k}]') for k, v in enumerate(value)]
 
 
@@ -779,7 +845,26 @@ def _yaml_problem(exc):
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that rejects duplicate keys in a mapping."""
+    """SafeLoader that rejects duplicate keys, aliases and nesting deeper than MAX_YAML_DEPTH."""
+
+    _depth = 0
+
+    def compose_node(self, parent, index):
+        """Compose one node; refuse an alias (``*name``) or one level too many."""
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise yaml.composer.ComposerError(
+                None, None, f'aliases (*{_short(event.anchor)}) are not allowed in scenario '
+                'files; write the value out', event.start_mark)
+        if self._depth >= MAX_YAML_DEPTH:
+            raise yaml.composer.ComposerError(
+                None, None, f'nesting deeper than {MAX_YAML_DEPTH} levels',
+                self.peek_event().start_mark)
+        self._depth += 1
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
     def construct_mapping(self, node, deep=False):
         """Return the mapping of ``node``, raising on a repeated key."""
@@ -790,7 +875,7 @@ class _UniqueKeyLoader(yaml.SafeLoader):
                 if key in seen:
                     raise yaml.constructor.ConstructorError(
                         'while constructing a mapping', node.start_mark,
-                        f'duplicate key {key!r}', key_node.start_mark)
+                        f'duplicate key {shown(key)}', key_node.start_mark)
                 seen.add(key)
             except TypeError:           # unhashable key: the base class reports it
                 pass

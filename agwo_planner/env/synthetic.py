@@ -17,11 +17,12 @@ penetrates) a terrain grid.
 import math
 
 from agwo_planner.env.model import GaussianPeak, Grid
+from agwo_planner.limits import check_grid_cells, check_smoothing, MAX_GRID_CELLS
 import numpy as np
 from scipy import ndimage
 
-#: Largest number of grid nodes :func:`synthetic_dem` builds (about 200 MB of float64).
-MAX_NODES = 25_000_000
+#: Largest number of grid nodes :func:`synthetic_dem` builds (``limits.MAX_GRID_CELLS``).
+MAX_NODES = MAX_GRID_CELLS
 
 
 def synthetic_dem(shape, cell, *, rng, relief_m=300.0, base_m=0.0, feature_m=None,
@@ -68,6 +69,7 @@ def synthetic_dem(shape, cell, *, rng, relief_m=300.0, base_m=0.0, feature_m=Non
     if feature_m is None:
         feature_m = max(cell, 0.1 * cell * (min(ny, nx) - 1))
     feature_m = _checked('feature_m', feature_m, positive=True)
+    check_smoothing(ny * nx, feature_m / cell)
     rng = np.random.default_rng(rng)
     noise = rng.standard_normal((ny, nx))
     smooth = ndimage.gaussian_filter(noise, sigma=feature_m / cell, mode='reflect')
@@ -238,9 +240,7 @@ def _shape(shape):
         raise ValueError(f'shape must be (ny, nx) integers, got {shape!r}') from None
     if ny < 2 or nx < 2:
         raise ValueError(f'shape must be at least (2, 2), got {(ny, nx)}')
-    if ny * nx > MAX_NODES:
-        raise ValueError(f'shape {(ny, nx)} has {ny * nx} nodes, at most {MAX_NODES} allowed; '
-                         'use a larger cell')
+    check_grid_cells(ny, nx, f'shape {(ny, nx)}', '; use a larger cell')
     return ny, nx
 
 

@@ -21,8 +21,11 @@ ten times the cost of the straight line with every threat at probability 1, so
 any infeasible path costs more than any feasible one of reasonable length.
 """
 
+from collections import OrderedDict
 from dataclasses import dataclass
 import math
+import threading
+import weakref
 
 from agwo_planner.env.model import Grid
 from agwo_planner.planning.encoding import spline_basis
@@ -30,7 +33,17 @@ import numba
 import numpy as np
 from scipy import ndimage
 
-_DILATED_CACHE = {}
+#: Most bytes of dilated grids kept by :func:`dilated_terrain` (the source grids are not kept).
+DILATED_CACHE_MAX_BYTES = 512 << 20
+#: Most dilated grids kept by :func:`dilated_terrain`.
+DILATED_CACHE_MAX_ENTRIES = 8
+
+# (id(heights), ri, rj) -> (weakref to heights, dilated Grid), least recently used first.
+# Entries whose source heights were freed go at the next call, and the oldest go when it holds
+# more than DILATED_CACHE_MAX_BYTES or DILATED_CACHE_MAX_ENTRIES: it never grows with the
+# number of goals or maps.
+_DILATED_CACHE = OrderedDict()
+_DILATED_LOCK = threading.Lock()
 
 
 def dilated_terrain(grid, radius):
@@ -47,24 +60,46 @@ def dilated_terrain(grid, radius):
     Returns
     -------
     Grid
-        The dilated terrain (cached per grid and radius).
+        The dilated terrain (cached per grid and radius, bounded by
+        :data:`DILATED_CACHE_MAX_BYTES` and :data:`DILATED_CACHE_MAX_ENTRIES`).
 
     """
     ri, rj = int(radius // grid.dx), int(radius // grid.dy)
     if ri == 0 and rj == 0:
         return grid
     key = (id(grid.heights), ri, rj)
-    hit = _DILATED_CACHE.get(key)
-    if hit is not None and hit[0] is grid.heights:
-        return hit[1]
+    with _DILATED_LOCK:
+        hit = _DILATED_CACHE.get(key)
+        if hit is not None and hit[0]() is grid.heights:
+            _DILATED_CACHE.move_to_end(key)
+            return hit[1]
     # a square window (a superset of the disc) keeps the filter separable and fast
     heights = ndimage.maximum_filter(grid.heights, size=(2 * rj + 1, 2 * ri + 1),
                                      mode='nearest')
     dilated = Grid(heights, grid.x0, grid.y0, grid.dx, grid.dy)
-    if len(_DILATED_CACHE) > 16:
-        _DILATED_CACHE.clear()
-    _DILATED_CACHE[key] = (grid.heights, dilated)
+    if heights.nbytes > DILATED_CACHE_MAX_BYTES:
+        return dilated
+    try:
+        ref = weakref.ref(grid.heights)
+    except TypeError:                       # heights that cannot be weakly referenced
+        return dilated
+    with _DILATED_LOCK:
+        for old_key in [k for k, entry in _DILATED_CACHE.items() if entry[0]() is None]:
+            del _DILATED_CACHE[old_key]
+        _DILATED_CACHE[key] = (ref, dilated)
+        _DILATED_CACHE.move_to_end(key)
+        total = sum(entry[1].heights.nbytes for entry in _DILATED_CACHE.values())
+        while (len(_DILATED_CACHE) > DILATED_CACHE_MAX_ENTRIES
+               or total > DILATED_CACHE_MAX_BYTES):
+            _, (_, old) = _DILATED_CACHE.popitem(last=False)
+            total -= old.heights.nbytes
     return dilated
+
+
+def dilated_cache_bytes():
+    """Return the bytes held by the dilated-terrain cache (for tests and diagnostics)."""
+    with _DILATED_LOCK:
+        return sum(entry[1].heights.nbytes for entry in _DILATED_CACHE.values())
 
 
 # Index of the entries of the per-path breakdown returned by PathCost.breakdown().

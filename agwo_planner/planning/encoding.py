@@ -24,6 +24,7 @@ basis ``B`` computed once.
 from dataclasses import dataclass
 import math
 
+from agwo_planner.limits import MAX_PATH_POSES
 import numpy as np
 from scipy.interpolate import CubicSpline
 
@@ -60,7 +61,7 @@ def spline_basis(n_knots, samples):
     return np.ascontiguousarray(basis)
 
 
-def sample_spline(knots, spacing):
+def sample_spline(knots, spacing, max_points=MAX_PATH_POSES):
     """
     Return the spline through ``knots`` sampled with at most ``spacing`` metres between samples.
 
@@ -70,6 +71,9 @@ def sample_spline(knots, spacing):
         Knots of shape ``(K, 3)``.
     spacing : float
         Maximum distance between consecutive samples in metres.
+    max_points : int
+        Cap on the number of samples: a path longer than ``spacing * max_points``
+        gets ``max_points`` samples, further apart than ``spacing``.
 
     Returns
     -------
@@ -82,10 +86,10 @@ def sample_spline(knots, spacing):
     approx_length = float(np.linalg.norm(np.diff(coarse, axis=0), axis=1).sum())
     n = 2
     while True:
-        n = max(n, int(math.ceil(1.3 * approx_length / spacing)) + 2)
+        n = min(max(n, int(math.ceil(1.3 * approx_length / spacing)) + 2), max_points)
         points = spline_basis(len(knots), n) @ knots
         step = np.linalg.norm(np.diff(points, axis=0), axis=1)
-        if step.max() <= spacing or n > 2_000_000:
+        if step.max() <= spacing or n >= max_points:
             return points
         n = int(n * step.max() / spacing * 1.05) + 2
 

@@ -17,6 +17,7 @@ import threading
 import time
 from typing import Optional
 
+from agwo_planner.limits import check_planner_budget
 from agwo_planner.optim.base import check_int, run, STATUS_CANCELLED
 from agwo_planner.optim.registry import canonical_name, make_optimizer, REGISTRY
 from agwo_planner.planning.cost import (CostWeights, FUEL, LENGTH, Limits, PathCost, PENALTY,
@@ -132,6 +133,7 @@ class PlannerConfig:
                 _check_number(name, value, minimum=0.0, strict=True)
                 if value > 180.0:
                     raise ValueError(f'{name} must be <= 180 degrees, got {value}')
+        check_planner_budget(self)          # the stated limits of agwo_planner.limits
 
     @property
     def limits(self):
