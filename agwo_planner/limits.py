@@ -121,12 +121,12 @@ def shown(value):
     Returns
     -------
     str
-        At most about :data:`MAX_SHOWN_CHARS` characters per element, ``...`` where cut.
+        At most about twice :data:`MAX_SHOWN_CHARS` characters, ``...`` where cut.
 
     """
     text = _SHOW.repr(value)
-    if len(text) > 4 * MAX_SHOWN_CHARS:
-        text = text[:4 * MAX_SHOWN_CHARS] + '...'
+    if len(text) > 2 * MAX_SHOWN_CHARS:
+        text = text[:2 * MAX_SHOWN_CHARS] + '...'
     return text
 
 

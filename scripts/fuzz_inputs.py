@@ -24,10 +24,6 @@ os.environ.setdefault('OMP_NUM_THREADS', '1')
 os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 
 from agwo_planner.bench import fuzz  # noqa: E402
-# Imported once here so that every forked child starts warm.
-from agwo_planner.cli import main as cli_main, plan_cmd  # noqa: E402, F401
-from agwo_planner.env import raster, scenario  # noqa: E402, F401
-from agwo_planner.planning import planner, verify  # noqa: E402, F401
 
 
 def main(argv=None):
@@ -55,6 +51,7 @@ def main(argv=None):
     parser.add_argument('--workdir', help='keep the generated inputs in this folder')
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
+    fuzz.warm_up()
     with tempfile.TemporaryDirectory(prefix='agwo_fuzz_') as tmp:
         work = Path(args.workdir or tmp)
         work.mkdir(exist_ok=True)

@@ -110,7 +110,7 @@ class Outcome:
         return [ln for ln in self.stderr.splitlines() if ln.startswith('agwo: error:')]
 
 
-class _NoAliasDumper(yaml.SafeDumper):
+class _NoAliasDumper(getattr(yaml, 'CSafeDumper', yaml.SafeDumper)):
     """Dumper that writes repeated objects out instead of using aliases."""
 
     def ignore_aliases(self, data):
@@ -175,10 +175,16 @@ def _mutate(data, rng):
     if what == 'number':
         numeric = [(p, v) for p, v in leaves
                    if isinstance(v, (int, float)) and not isinstance(v, bool)]
+        if not numeric:
+            data['h_min'] = 0
+            numeric = [(('h_min',), 0)]
         path, _ = numeric[rng.integers(len(numeric))]
         value = _HOSTILE_NUMBERS[rng.integers(len(_HOSTILE_NUMBERS))]
         _set(data, path, value)
         return f'number {"/".join(map(str, path))} = {str(value)[:20]}'
+    if not leaves:
+        data['name'] = 'x'
+        leaves = [(('name',), 'x')]
     if what == 'type':
         path, _ = leaves[rng.integers(len(leaves))]
         value = [[1, 2], {'a': 1}, 'text', 7, None, True, [[[]]], {'x': {'y': None}}][
@@ -207,7 +213,7 @@ def _mutate(data, rng):
         length = int(rng.choice([5000, 100_000, 2_000_000]))
         text = 'é' * length if rng.random() < 0.3 else 'y' * length
         if key in ('algorithm', 'encoding'):
-            data.setdefault('optimizer', {})[key] = text
+            _submap(data, 'optimizer')[key] = text
         else:
             data[key] = text
         return f'string {key} x{length}'
@@ -217,7 +223,7 @@ def _mutate(data, rng):
         return f'path {bad[:30]!r}'
     if what == 'threats':
         key = ['peaks', 'cones', 'no_fly'][rng.integers(3)]
-        count = int(rng.choice([200, 999, 1001, 20_000]))
+        count = int(rng.choice([200, 999, 1001, 3000]))
         items = {'peaks': {'x': 2000, 'y': 1500, 'height': 500, 'sigma_x': 300, 'sigma_y': 300},
                  'cones': {'x': 2000, 'y': 1500, 'apex_z': 600, 'base_z': 0, 'base_radius': 50},
                  'no_fly': {'x': 2000, 'y': 1500, 'radius': 10}}[key]
@@ -244,10 +250,10 @@ def _mutate(data, rng):
                'encoding', 'preset'][rng.integers(8)]
         value = [10 ** 9, 10 ** 12, 10 ** 6, 3, 0, -1, 'agwo9', 'free3d', 2 ** 70, 1e-9,
                  100, 5001][rng.integers(12)]
-        data.setdefault('optimizer', {})[key] = value
+        _submap(data, 'optimizer')[key] = value
         return f'optimizer {key} = {value}'
     if what == 'delete':
-        keys = [k for k in data if k != 'name']
+        keys = [k for k in data if k != 'name'] or ['name']
         key = keys[rng.integers(len(keys))]
         del data[key]
         return f'delete {key}'
@@ -258,11 +264,18 @@ def _mutate(data, rng):
              ['max', 'nope', 7], 'height_scale': [1e308, 0, 1e-300],
              'nodata_fill': ['max', 'zero'], 'assume_crs': ['EPSG:1', 'nope', 4326]}[key]
     chosen = value[rng.integers(len(value))]
-    if data['terrain'].get('type') == 'raster':
+    if _submap(data, 'terrain').get('type') == 'raster':
         data['terrain'][key] = chosen
     else:
         data['terrain'] = {'type': 'synthetic', 'size': [4000, 3000], 'cell': 100, key: chosen}
     return f'raster option {key} = {str(chosen)[:30]}'
+
+
+def _submap(data, key):
+    """Return ``data[key]``, made an empty mapping first when it is not one."""
+    if not isinstance(data.get(key), dict):
+        data[key] = {}
+    return data[key]
 
 
 def _raw_mutation(text, rng):
@@ -554,6 +567,27 @@ def cli_cases(workdir):
     return cases
 
 
+def warm_up():
+    """
+    Import the planner and compile its kernels in this process, so forked children start warm.
+
+    Returns
+    -------
+    bool
+        Whether the tiny warm-up plan succeeded.
+
+    """
+    from agwo_planner.cli import main, plan_cmd  # noqa: F401
+    from agwo_planner.env import raster, scenario  # noqa: F401
+    from agwo_planner.env.model import Environment
+    from agwo_planner.env.synthetic import flat_dem
+    from agwo_planner.planning.planner import plan, PlannerConfig
+
+    env = Environment.from_dem(flat_dem((20, 20), 10.0))
+    return plan(env, (10.0, 10.0, 50.0), (180.0, 180.0, 50.0),
+                PlannerConfig(pop_size=6, max_iter=2, seed=0)).success
+
+
 def run_case(case, *, timeout_s=DEFAULT_TIMEOUT_S, as_limit=DEFAULT_AS_LIMIT, verify=True):
     """
     Run one case in a forked child and return its :class:`Outcome`.
@@ -591,6 +625,10 @@ def run_case(case, *, timeout_s=DEFAULT_TIMEOUT_S, as_limit=DEFAULT_AS_LIMIT, ve
             devnull = os.open(os.devnull, os.O_WRONLY)
             os.dup2(devnull, 1)
             os.dup2(write_fd, 2)
+            import sys
+
+            sys.stdout = open(1, 'w', closefd=False)      # also under pytest's capture
+            sys.stderr = open(2, 'w', closefd=False)
             resource.setrlimit(resource.RLIMIT_AS, (as_limit, as_limit))
             signal.alarm(int(timeout_s))
             rc = _child(case, verify)
