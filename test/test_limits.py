@@ -8,7 +8,7 @@ from agwo_planner import limits
 from agwo_planner.cli.main import main
 from agwo_planner.env.model import Grid
 from agwo_planner.env.raster import load_raster
-from agwo_planner.env.scenario import packaged_scenario_path, ScenarioError
+from agwo_planner.env.scenario import packaged_scenario_path
 from agwo_planner.env.synthetic import synthetic_dem
 from agwo_planner.planning import cost
 from agwo_planner.planning.encoding import sample_spline
