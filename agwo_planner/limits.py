@@ -11,7 +11,7 @@ is resampled or truncated silently.
 =========================  ===================  ======================================
 quantity                   limit                checked by
 =========================  ===================  ======================================
-grid cells (any terrain)   16 M (4000 x 4000)   :func:`check_grid_cells`: synthetic/flat
+grid cells (any terrain)   4096 x 4096 (16.8 M) :func:`check_grid_cells`: synthetic/flat
                                                 from size and cell, rasters from the
                                                 file's metadata before reading, and the
                                                 resampled grid before it is allocated
@@ -20,7 +20,7 @@ raster cells               >= 1 mm              raster metadata
 terrain smoothing          nodes x kernel       :func:`check_smoothing` (synthetic
                            <= 4e9               terrain, ``feature_m`` / ``cell``)
 peaks, cones, no-fly       1000 each            :func:`check_count`
-peaks x grid cells         <= 1e9               :func:`check_threat_fusion` (eq. 2-3)
+peaks x grid cells         <= 2.5e8              :func:`check_threat_fusion` (eq. 2-3)
 scenario file              1 MiB, depth 32,     ``env.scenario`` (YAML aliases refused)
                            no aliases
 text fields                4096 characters      ``env.scenario``
@@ -53,7 +53,7 @@ import math
 import reprlib
 
 #: Largest number of grid nodes of any terrain (float64: 128 MB per copy).
-MAX_GRID_CELLS = 16_000_000
+MAX_GRID_CELLS = 4096 * 4096
 #: Largest absolute coordinate, extent or height in metres (10 000 km).
 MAX_ABS_M = 1.0e7
 #: Smallest raster cell in metres.
@@ -63,7 +63,7 @@ MAX_SMOOTHING_WORK = 4.0e9
 #: Largest number of peaks, of cones and of no-fly zones (each).
 MAX_THREATS = 1000
 #: Largest peaks x grid cells (every peak is evaluated on every cell, eq. 2).
-MAX_THREAT_CELL_WORK = 1.0e9
+MAX_THREAT_CELL_WORK = 2.5e8
 #: Largest scenario file in bytes.
 MAX_SCENARIO_BYTES = 1 << 20
 #: Deepest nesting of YAML collections in a scenario file.

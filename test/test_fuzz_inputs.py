@@ -27,10 +27,10 @@ def _check(outcomes):
 
 
 def test_fuzz_scenarios_subset(tmp_path):
-    cases = fuzz.scenario_cases(16, 123, tmp_path)
-    assert [c.label for c in cases] == [c.label for c in fuzz.scenario_cases(16, 123, tmp_path)]
+    cases = fuzz.scenario_cases(32, 123, tmp_path)
+    assert [c.label for c in cases] == [c.label for c in fuzz.scenario_cases(32, 123, tmp_path)]
     summary = _check([fuzz.run_case(c, timeout_s=60) for c in cases])
-    assert summary['inputs'] == 16
+    assert summary['inputs'] == 32
     assert summary['exit_codes'].get('2', 0) >= 1
 
 

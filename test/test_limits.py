@@ -62,13 +62,13 @@ def _small_tif(path, cell=10.0, side=40):
 
 @pytest.mark.parametrize('old, new, words', [
     ('h_min: 0 ', 'h_min: ' + '9' * 400 + ' ', ('h_min', '1e+07')),       # beyond float range
-    ('cell: 100', 'cell: 1.0e-320', ('terrain.cell', '16,000,000')),       # size / cell overflow
+    ('cell: 100', 'cell: 1.0e-320', ('terrain.cell', '16,777,216')),       # size / cell overflow
     ('size: [21000, 20000]', 'size: [1.0e+308, 1.0e+308]', ('terrain.size[0]',)),
     ('pop_size: 30', 'pop_size: 1000000000', ('optimizer.pop_size', '5000')),
     ('max_iter: 500', 'max_iter: 1000000000000', ('optimizer.max_iter', '100000')),
     ('seed: 1\n', 'seed: 1\n  n_waypoints: 1000000\n', ('optimizer.n_waypoints', '100')),
     ('seed: 1\n', 'seed: ' + '7' * 30 + '\n', ('optimizer.seed',)),
-    ('size: [21000, 20000]\n  cell: 100', 'size: [4998, 4998]\n  cell: 1', ('16,000,000',)),
+    ('size: [21000, 20000]\n  cell: 100', 'size: [4998, 4998]\n  cell: 1', ('16,777,216',)),
     ('size: [21000, 20000]\n  cell: 100', 'size: [20000, 20000]\n  cell: 10',
      ('feature_m', 'smoothing')),
 ])
