@@ -39,6 +39,8 @@ time_budget_s              <= 3600 s
 seed                       0 .. 2**63 - 1
 Path poses                 100 000              :func:`pose_spacing`, the cap of
                                                 ``planning.encoding.sample_spline``
+verification samples       5 M                  :func:`check_plan_request`: the longest
+                                                path the encoding allows, at half a cell
 mission items              65 535               :func:`check_mission_items` (the
                                                 MAVLink ``MISSION_COUNT`` field)
 =========================  ===================  ======================================
@@ -96,6 +98,8 @@ MAX_TIME_BUDGET_S = 3600.0
 MAX_SEED = 2 ** 63 - 1
 #: Poses of a returned or published path.
 MAX_PATH_POSES = 100_000
+#: Samples of the dense verification (half a cell apart) of the longest possible path.
+MAX_VERIFY_SAMPLES = 5_000_000
 #: Mission items (MAVLink's MISSION_COUNT is a uint16).
 MAX_MISSION_ITEMS = 65_535
 #: Characters of a value quoted in an error message.
@@ -357,6 +361,25 @@ def check_plan_request(env, start, goal, config):
                              f'got {shown(values)}')
     _check_work(plan_work(config, len(env.cones) + len(env.no_fly)),
                 'the search (pop_size x max_iter x search_samples x threats)', config)
+    # The spline's knots stay in the encoding box (the planner's altitude band), so a path
+    # is at most about (n_waypoints + 1) box diagonals long; it is verified at half a cell.
+    heights = env.terrain.heights
+    z_low = float(heights.min()) + config.d_t_min
+    z_high = max(float(heights.max()) + config.d_t_max + getattr(config, 'z_margin_m', 0.0),
+                 float(start[2]), float(goal[2]))
+    if config.ceiling_m is not None:
+        z_high = min(z_high, config.ceiling_m)
+    xmin, xmax, ymin, ymax = env.extent
+    diagonal = math.sqrt((xmax - xmin) ** 2 + (ymax - ymin) ** 2
+                         + max(z_high - z_low, 0.0) ** 2)
+    longest = (config.n_waypoints + 1) * diagonal
+    spacing = 0.5 * env.terrain.cell_size
+    if longest / spacing > MAX_VERIFY_SAMPLES:
+        raise ValueError(f'a path may be up to {longest / 1000:.4g} km long here (altitudes '
+                         f'{z_low:.6g} to {z_high:.6g} m, {config.n_waypoints} waypoints), which '
+                         f'needs {longest / spacing:.3g} verification samples {spacing:g} m '
+                         f'apart, more than the limit of {MAX_VERIFY_SAMPLES:,}; lower the start '
+                         'or goal altitude, set a ceiling_m, or use fewer waypoints')
 
 
 def pose_spacing(length_m, spacing_m, max_poses=MAX_PATH_POSES):

@@ -274,3 +274,19 @@ def test_plan_to_absurd_altitude_has_capped_path():
     assert result.success, result.reason
     assert len(result.path) <= limits.MAX_PATH_POSES
     assert result.length_m > 9e5
+
+
+def test_plan_request_limits():
+    from agwo_planner.env.model import Environment
+    from agwo_planner.env.synthetic import flat_dem
+
+    env = Environment.from_dem(flat_dem((201, 201), 10.0))
+    config = PlannerConfig(pop_size=8, max_iter=5, seed=1, n_waypoints=2)
+    limits.check_plan_request(env, (100.0, 100.0, 50.0), (1900.0, 1900.0, 1e6), config)
+    with pytest.raises(ValueError, match='verification samples'):
+        limits.check_plan_request(env, (100.0, 100.0, 50.0), (1900.0, 1900.0, 9e6), config)
+    with pytest.raises(ValueError, match='goal must be 3 finite numbers'):
+        limits.check_plan_request(env, (100.0, 100.0, 50.0), (1900.0, 1900.0, 2e7), config)
+    # a ceiling bounds the altitude band, and so the path
+    limits.check_plan_request(env, (100.0, 100.0, 50.0), (1900.0, 1900.0, 9e6),
+                              config.replace(ceiling_m=1000.0))
