@@ -25,7 +25,7 @@ scenario file              1 MiB, depth 32,     ``env.scenario`` (YAML aliases r
                            no aliases
 text fields                4096 characters      ``env.scenario``
 pop_size                   4 .. 5000            :func:`check_planner_budget`
-max_iter                   1 .. 100 000         (from ``PlannerConfig.__post_init__``)
+max_iter                   1 .. 1e7             (from ``PlannerConfig.__post_init__``)
 n_waypoints                1 .. 100
 search_samples             8 .. 4096
 pop_size x search_samples  <= 2 M               (memory of one batch of paths)
@@ -75,7 +75,7 @@ MAX_TEXT_CHARS = 4096
 #: Population size range.
 MAX_POP_SIZE = 5000
 #: Iterations.
-MAX_ITER = 100_000
+MAX_ITER = 10_000_000
 #: Free waypoints of the encoding.
 MAX_WAYPOINTS = 100
 #: Search samples per path.

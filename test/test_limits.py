@@ -65,7 +65,7 @@ def _small_tif(path, cell=10.0, side=40):
     ('cell: 100', 'cell: 1.0e-320', ('terrain.cell', '16,777,216')),       # size / cell overflow
     ('size: [21000, 20000]', 'size: [1.0e+308, 1.0e+308]', ('terrain.size[0]',)),
     ('pop_size: 30', 'pop_size: 1000000000', ('optimizer.pop_size', '5000')),
-    ('max_iter: 500', 'max_iter: 1000000000000', ('optimizer.max_iter', '100000')),
+    ('max_iter: 500', 'max_iter: 1000000000000', ('optimizer.max_iter', '10000000')),
     ('seed: 1\n', 'seed: 1\n  n_waypoints: 1000000\n', ('optimizer.n_waypoints', '100')),
     ('seed: 1\n', 'seed: ' + '7' * 30 + '\n', ('optimizer.seed',)),
     ('size: [21000, 20000]\n  cell: 100', 'size: [4998, 4998]\n  cell: 1', ('16,777,216',)),
