@@ -302,7 +302,7 @@ def check_planner_budget(config):
                        ('candidates_to_verify', MAX_CANDIDATES),
                        ('repair_rounds', MAX_REPAIR_ROUNDS)):
         value = getattr(config, name)
-        if value > high:
+        if value is not None and value > high:       # n_waypoints None: from the route
             raise ValueError(f'{name} must be <= {high:,}, got {shown(value)}')
     if config.max_nfev is not None and config.max_nfev > MAX_NFEV:
         raise ValueError(f'max_nfev must be <= {MAX_NFEV:,}, got {shown(config.max_nfev)}')
@@ -372,11 +372,13 @@ def check_plan_request(env, start, goal, config):
     xmin, xmax, ymin, ymax = env.extent
     diagonal = math.sqrt((xmax - xmin) ** 2 + (ymax - ymin) ** 2
                          + max(z_high - z_low, 0.0) ** 2)
-    longest = (config.n_waypoints + 1) * diagonal
+    from agwo_planner.planning.planner import MAX_ROUTE_WAYPOINTS   # (imports this module)
+    n_waypoints = MAX_ROUTE_WAYPOINTS if config.n_waypoints is None else config.n_waypoints
+    longest = (n_waypoints + 1) * diagonal
     spacing = 0.5 * env.terrain.cell_size
     if longest / spacing > MAX_VERIFY_SAMPLES:
         raise ValueError(f'a path may be up to {longest / 1000:.4g} km long here (altitudes '
-                         f'{z_low:.6g} to {z_high:.6g} m, {config.n_waypoints} waypoints), which '
+                         f'{z_low:.6g} to {z_high:.6g} m, {n_waypoints} waypoints), which '
                          f'needs {longest / spacing:.3g} verification samples {spacing:g} m '
                          f'apart, more than the limit of {MAX_VERIFY_SAMPLES:,}; lower the start '
                          'or goal altitude, set a ceiling_m, or use fewer waypoints')

@@ -20,7 +20,7 @@ def test_paper_scenario_plans_a_verified_path(tmp_path, capsys):
     rc = main(['plan', '--seed', '3', '--json', str(out), '--plot', str(tmp_path)])
     assert rc == 0
     doc = json.loads(out.read_text())
-    assert doc['success'] and doc['code'] == 'OK' and doc['algorithm'] == 'agwo3'
+    assert doc['success'] and doc['code'] == 'OK' and doc['algorithm'] == 'agwo2r'
     # route seeding (default): the polish spends evaluations on top of the 30 x 500
     assert doc['nfev'] == 30 * 500 + doc['polish_nfev'] and doc['nit'] == 500
     assert doc['route']['code'] == 'OK' and doc['route']['n_routes'] >= 1

@@ -78,7 +78,7 @@ def test_paper_scenario_matches_the_paper_settings(paper):
     assert all(1000.0 <= s <= 2500.0 for p in paper.peaks for s in (p.sigma_x, p.sigma_y))
     opts = paper.planner_options
     assert set(opts) <= set(PLANNER_OPTION_KEYS)
-    assert opts == {'algorithm': 'agwo3', 'preset': 'corrected', 'pop_size': 30,
+    assert opts == {'pop_size': 30,
                     'max_iter': 500, 'seed': 1, 'fuel_weight': 1.0, 'threat_weight': 10.0,
                     'fuel_per_km': 1.0, 'd_t_min': 10.0, 'd_t_max': 300.0,
                     'ceiling_m': 3500.0}

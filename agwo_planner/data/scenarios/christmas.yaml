@@ -34,7 +34,7 @@ weights: {fuel: 1, threat: 10, fuel_per_km: 1}
 d_t_min: 10
 d_t_max: 150
 optimizer:
-  algorithm: agwo3
+  # the algorithm is the product default (route-seeded AGWO_2R)
   pop_size: 30
   max_iter: 300
   seed: 1

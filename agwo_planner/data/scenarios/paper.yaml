@@ -35,8 +35,8 @@ weights: {fuel: 1, threat: 10, fuel_per_km: 1}
 d_t_min: 10
 d_t_max: 300
 optimizer:
-  algorithm: agwo3
-  preset: corrected
+  # the paper's budget; the algorithm is the product default (route-seeded AGWO_2R):
+  # add `algorithm: agwo3` and `seeding: none` for the paper's own method
   pop_size: 30
   max_iter: 500
   seed: 1
