@@ -26,12 +26,13 @@ laid out like the OccupancyGrid data (row 0 = the southern row at the origin) un
 ``flip_rows`` (row 0 = north, the usual picture orientation).
 """
 
-import dataclasses
 from dataclasses import dataclass
 import math
-from typing import Optional, Tuple
 
-from agwo_planner.env.model import ConeThreat, Environment, Grid, NoFlyZone
+# The occupancy -> terrain conversion is pure (agwo_planner.env.occupancy); its names stay
+# importable from here for the nodes.
+from agwo_planner.env.occupancy import (add_walls, fuse, MAP_MODES, TerrainSource,  # noqa: F401
+                                        UNKNOWN, values_to_terrain, wall_height)
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
@@ -41,10 +42,6 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-#: Cell value of an unknown cell in a nav_msgs/OccupancyGrid.
-UNKNOWN = -1
-#: How OccupancyGrid cell values are read.
-MAP_MODES = ('elevation', 'occupancy')
 #: Largest accepted grid (cells); a bigger map is rejected instead of exhausting memory.
 MAX_CELLS = 25_000_000
 #: Largest tolerated deviation of the origin orientation from the identity quaternion.
@@ -205,63 +202,6 @@ def occupancy_grid_values(msg):
     geometry = occupancy_grid_geometry(msg)
     values = np.frombuffer(msg.data, dtype=np.int8).reshape(geometry.height, geometry.width)
     return geometry, values.copy()
-
-
-def values_to_terrain(values, mode, *, scale_m, offset_m=0.0, occupied_threshold=65,
-                      allow_unknown=False):
-    """
-    Turn OccupancyGrid cell values into ground heights and a blocked mask.
-
-    Parameters
-    ----------
-    values : numpy.ndarray
-        int8 cell values, shape ``(ny, nx)``.
-    mode : str
-        ``'elevation'`` (value = height step) or ``'occupancy'`` (value = occupancy %).
-    scale_m : float
-        Metres per value step in elevation mode (> 0).
-    offset_m : float
-        Height of value 0 (elevation mode) or of the flat ground (occupancy mode).
-    occupied_threshold : int
-        Occupancy mode: cells with a value ``>=`` this are blocked (1..100).
-    allow_unknown : bool
-        Occupancy mode: treat unknown cells as free ground instead of blocked.
-
-    Returns
-    -------
-    heights : numpy.ndarray
-        float64 heights in metres; blocked cells hold the lowest known height.
-    blocked : numpy.ndarray
-        bool mask of the cells that must not be flown over.
-
-    Raises
-    ------
-    ValueError
-        On an unknown mode or a bad scale/threshold, or if no cell is flyable.
-
-    """
-    values = np.asarray(values)
-    if mode not in MAP_MODES:
-        raise ValueError(f'map_mode must be one of {MAP_MODES}, got {mode!r}')
-    scale_m = _finite('elevation_scale_m', scale_m)
-    offset_m = _finite('elevation_offset_m', offset_m)
-    if mode == 'elevation':
-        if scale_m <= 0.0:
-            raise ValueError(f'elevation_scale_m must be > 0, got {scale_m}')
-        blocked = values < 0
-        heights = offset_m + scale_m * values.astype(np.float64)
-    else:
-        if not 1 <= int(occupied_threshold) <= 100:
-            raise ValueError(f'occupied_threshold must be in 1..100, got {occupied_threshold}')
-        blocked = values >= int(occupied_threshold)
-        if not allow_unknown:
-            blocked |= values < 0
-        heights = np.full(values.shape, offset_m, dtype=np.float64)
-    if blocked.all():
-        raise ValueError('the map has no flyable cell (every cell is unknown or occupied)')
-    if blocked.any():
-        heights[blocked] = heights[~blocked].min()
-    return heights, blocked
 
 
 def image_to_array(msg, *, flip_rows=False):
@@ -677,132 +617,3 @@ def diagnostic_status(name, level, message, values, *, hardware_id=''):
     return DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id,
                             values=[KeyValue(key=str(k), value=text(v))
                                     for k, v in values.items()])
-
-
-# --------------------------------------------------------------------------- terrain assembly
-
-
-@dataclass(frozen=True)
-class TerrainSource:
-    """
-    Everything needed to build the planning :class:`Environment`, before fusion.
-
-    Attributes
-    ----------
-    dem : Grid
-        Raw ground elevation (eq. 1's f(x, y)).
-    blocked : numpy.ndarray, optional
-        bool mask ``dem.shape`` of nodes that must not be flown over.
-    h_min : float
-        Minimum flight altitude added to the DEM (eq. 1).
-    peaks : tuple of GaussianPeak
-        Threat peaks (eq. 2); each also becomes a cone threat.
-    cones : tuple of ConeThreat
-        Extra cone threats (beyond the peaks' own cones).
-    no_fly : tuple of NoFlyZone
-        No-fly cylinders.
-    name : str
-        Name for reports.
-    origin : tuple of float, optional
-        Geodetic origin ``(lat, lon, alt)``.
-    crs : str, optional
-        CRS of the source raster.
-    description : str
-        Where the terrain came from (for the status).
-    geodetic : callable, optional
-        Exact map -> WGS84 conversion of a raster's map frame (``Environment.geodetic``).
-
-    """
-
-    dem: Grid
-    blocked: Optional[np.ndarray] = None
-    h_min: float = 0.0
-    peaks: Tuple = ()
-    cones: Tuple[ConeThreat, ...] = ()
-    no_fly: Tuple[NoFlyZone, ...] = ()
-    name: str = 'map'
-    origin: Optional[Tuple[float, float, float]] = None
-    crs: Optional[str] = None
-    description: str = ''
-    geodetic: Optional[object] = None
-
-
-def fuse(source, *, peaks=(), no_fly=()):
-    """
-    Fuse a terrain source and extra threats into an environment (without walls).
-
-    Parameters
-    ----------
-    source : TerrainSource
-        The terrain.
-    peaks : sequence of GaussianPeak
-        Extra threat peaks (e.g. from parameters).
-    no_fly : sequence of NoFlyZone
-        Extra no-fly zones.
-
-    Returns
-    -------
-    Environment
-        The fused environment (eqs. 1-3), blocked cells not yet raised.
-
-    """
-    env = Environment.from_dem(source.dem, h_min=source.h_min,
-                               peaks=tuple(source.peaks) + tuple(peaks),
-                               no_fly=tuple(source.no_fly) + tuple(no_fly), crs=source.crs,
-                               origin=source.origin, name=source.name,
-                               geodetic=source.geodetic)
-    if source.cones:
-        env = dataclasses.replace(env, cones=env.cones + tuple(source.cones))
-    return env
-
-
-def wall_height(env, *, d_t_max, z_margin_m, ceiling_m=None, altitudes=()):
-    """
-    Return the altitude ceiling of a plan over a map with blocked cells.
-
-    Parameters
-    ----------
-    env : Environment
-        The fused environment without walls.
-    d_t_max, z_margin_m : float
-        The planner's settings: its search reaches the highest terrain plus both.
-    ceiling_m : float, optional
-        An explicit ceiling (PlannerConfig.ceiling_m), used as it is.
-    altitudes : sequence of float
-        Start and goal altitudes, which the ceiling must not cut off.
-
-    Returns
-    -------
-    float
-        The ceiling; walls of this height cannot be passed (a path needs
-        ``d_t_min`` of clearance above them and must stay below the ceiling).
-
-    """
-    if ceiling_m is not None:
-        return float(ceiling_m)
-    top = float(env.terrain.heights.max()) + d_t_max + z_margin_m
-    return max([top] + [float(z) for z in altitudes])
-
-
-def add_walls(env, blocked, height):
-    """
-    Return ``env`` with the blocked nodes raised to ``height``.
-
-    Parameters
-    ----------
-    env : Environment
-        The fused environment.
-    blocked : numpy.ndarray
-        bool mask of the terrain's shape.
-    height : float
-        Wall height in metres.
-
-    Returns
-    -------
-    Environment
-        A new environment (same cones, no-fly zones and metadata).
-
-    """
-    t = env.terrain
-    heights = np.where(blocked, np.maximum(t.heights, height), t.heights)
-    return dataclasses.replace(env, terrain=Grid(heights, t.x0, t.y0, t.dx, t.dy))
