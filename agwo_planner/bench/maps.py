@@ -26,16 +26,22 @@ goal, a closed wall, a band of unknown cells) must be answered "no route" quickl
 (4-connected cells whose four corner nodes are all free, the cells a path can use).
 """
 
+import dataclasses
 from dataclasses import dataclass, field
 import functools
+import json
 import math
+from pathlib import Path
 from typing import Optional
 
 from agwo_planner.env.model import Environment, GaussianPeak
 from agwo_planner.env.occupancy import occupancy_environment, UNKNOWN
 from agwo_planner.env.synthetic import synthetic_dem
+from agwo_planner.planning.cost import dilated_terrain, FUEL, PathCost, THREAT
+from agwo_planner.planning.encoding import sample_spline
 from agwo_planner.planning.planner import PlannerConfig
-from agwo_planner.planning.verify import check_endpoint
+from agwo_planner.planning.route import find_routes
+from agwo_planner.planning.verify import check_endpoint, verify_path
 import numpy as np
 from scipy import ndimage
 
@@ -575,3 +581,194 @@ def build_suite(seed=0, selection='maps'):
 
     """
     return [get_map(n, seed) for n in map_names(selection)]
+
+
+# ---------------------------------------------------------------------------------------
+# Reference values of a map
+# ---------------------------------------------------------------------------------------
+def plan_top(bench_map, config=None):
+    """
+    Return the highest altitude the planner may use on ``bench_map`` (its ``z_high``).
+
+    Parameters
+    ----------
+    bench_map : BenchMap
+        The map.
+    config : PlannerConfig, optional
+        Settings (default the map's).
+
+    Returns
+    -------
+    float
+        The highest terrain plus ``d_t_max`` plus ``z_margin_m`` (at least the end
+        points' altitudes), capped by the ceiling, as in
+        :func:`agwo_planner.planning.planner.plan`.
+
+    """
+    from agwo_planner.bench.planning import search_encoding
+
+    config = bench_map.config() if config is None else config
+    enc = search_encoding(bench_map.env, bench_map.start, bench_map.goal, config)
+    return float(enc.bounds[-1, 1])
+
+
+def grid_route(bench_map, n_routes=1):
+    """
+    Return the route stage's answer on ``bench_map`` with the map's settings.
+
+    Parameters
+    ----------
+    bench_map : BenchMap
+        The map.
+    n_routes : int
+        Corridors to find (>= 1).
+
+    Returns
+    -------
+    RouteResult
+        Of :func:`agwo_planner.planning.route.find_routes`; ``lengths[0]`` is the
+        grid-route reference length of the map.
+
+    """
+    c = bench_map.config()
+    return find_routes(bench_map.env, bench_map.start, bench_map.goal,
+                       top_m=plan_top(bench_map, c), d_t_min=c.d_t_min, d_t_max=c.d_t_max,
+                       margin_m=c.search_margin_m, weights=c.weights, n_routes=n_routes)
+
+
+def knot_encoding(bench_map, n_waypoints):
+    """
+    Return the ``free3d`` encoding of ``n_waypoints`` free waypoints on the map's box.
+
+    Parameters
+    ----------
+    bench_map : BenchMap
+        The map.
+    n_waypoints : int
+        Free waypoints.
+
+    Returns
+    -------
+    PathEncoding
+        Waypoints anywhere in the map, altitudes as the planner allows them.
+
+    """
+    from agwo_planner.bench.planning import search_encoding
+
+    config = bench_map.config(encoding='free3d', n_waypoints=int(n_waypoints))
+    return search_encoding(bench_map.env, bench_map.start, bench_map.goal, config)
+
+
+def knot_cost(bench_map, n_waypoints, search_margin_m=None, n_samples=None, widen=False):
+    """
+    Return the planner's search cost over ``free3d`` decision vectors of ``bench_map``.
+
+    Parameters
+    ----------
+    bench_map : BenchMap
+        The map.
+    n_waypoints : int
+        Free waypoints.
+    search_margin_m : float, optional
+        Search clearance margin (default the map's ``search_margin_m``).
+    n_samples : int, optional
+        Samples per path (default the map's ``search_samples``).
+    widen : bool
+        Search over the terrain whose nodes hold the highest of their 3 x 3 neighbours:
+        its bilinear surface is above every cell's highest corner, the surface the dense
+        verification checks, so the search cannot clip the corners of walls.
+
+    Returns
+    -------
+    PathCost
+        Cost with the map's weights, distances and limits.
+
+    """
+    c = bench_map.config()
+    margin = c.search_margin_m if search_margin_m is None else float(search_margin_m)
+    samples = c.search_samples if n_samples is None else int(n_samples)
+    env = bench_map.env
+    if widen:
+        env = dataclasses.replace(env, terrain=dilated_terrain(env.terrain,
+                                                               env.terrain.cell_size))
+    return PathCost(env, knot_encoding(bench_map, n_waypoints), c.weights,
+                    c.d_t_min, c.d_t_max, n_samples=samples,
+                    search_margin_m=margin, limits=c.limits)
+
+
+def evaluate_knots(bench_map, knots):
+    """
+    Verify the spline through ``knots`` densely and return its fitness.
+
+    The fitness is the planner's: fuel + threat (eqs. 4-9) of the spline at the map's
+    ``search_samples``, the value :func:`~agwo_planner.planning.planner.plan` reports
+    as ``cost['total']``; it counts only if the dense verification passes.
+
+    Parameters
+    ----------
+    bench_map : BenchMap
+        The map.
+    knots : array_like
+        Spline knots ``(n + 2, 3)``: start, ``n`` waypoints, goal.
+
+    Returns
+    -------
+    dict
+        ``verified`` (bool), ``reason``, ``fitness``, ``fuel``, ``threat`` and
+        ``length_m`` (of the dense path).
+
+    Raises
+    ------
+    ValueError
+        If the knots do not join the map's start and goal.
+
+    """
+    knots = np.asarray(knots, dtype=float)
+    if knots.ndim != 2 or knots.shape[1] != 3 or len(knots) < 3:
+        raise ValueError(f'knots must have shape (n + 2 >= 3, 3), got {knots.shape}')
+    if not (np.allclose(knots[0], bench_map.start) and np.allclose(knots[-1], bench_map.goal)):
+        raise ValueError(f'knots must run from the start to the goal of {bench_map.name}')
+    c = bench_map.config()
+    cost = knot_cost(bench_map, len(knots) - 2)
+    parts = cost.breakdown(knots[1:-1].reshape(1, -1))[0]
+    dense = sample_spline(knots, 0.5 * bench_map.env.terrain.cell_size)
+    report = verify_path(bench_map.env, dense, d_t_min=c.d_t_min, limits=c.limits,
+                         turn_vertices=knots)
+    return {'verified': bool(report.ok), 'reason': report.reason,
+            'fitness': float(parts[FUEL] + parts[THREAT]), 'fuel': float(parts[FUEL]),
+            'threat': float(parts[THREAT]), 'length_m': float(report.length_m)}
+
+
+#: The packaged best-known values (``scripts/best_known_maps.py``).
+BEST_KNOWN_PATH = Path(__file__).resolve().parents[1] / 'data' / 'best_known.json'
+
+
+def load_best_known(path=None):
+    """
+    Return the best-known document (``maps``: name -> record with ``fitness`` and ``knots``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike, optional
+        A JSON file of ``scripts/best_known_maps.py`` (default the packaged one).
+
+    Returns
+    -------
+    dict
+        The document; ``{'maps': {}}`` when the packaged file is absent.
+
+    Raises
+    ------
+    ValueError
+        If a given file does not exist or is not such a document.
+
+    """
+    file = BEST_KNOWN_PATH if path is None else Path(path)
+    if not file.is_file():
+        if path is None:
+            return {'maps': {}}
+        raise ValueError(f'best-known file {str(file)!r} does not exist')
+    doc = json.loads(file.read_text(encoding='utf-8'))
+    if not isinstance(doc, dict) or not isinstance(doc.get('maps'), dict):
+        raise ValueError(f'{file}: not a best-known document (no "maps" mapping)')
+    return doc

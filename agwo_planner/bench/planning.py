@@ -30,13 +30,14 @@ every successful one (it is not given a fitness, only a rank).
 """
 
 from concurrent.futures import as_completed, ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 import functools
 import math
 import os
 from pathlib import Path
 import sys
 import time
+from typing import Optional
 import zlib
 
 from agwo_planner.bench.common import json_safe, machine_info
@@ -53,6 +54,7 @@ DEFAULT_ALGORITHMS = ('agwo3', 'mfo', 'pso', 'gwo', 'eo', 'de', 'cmaes')
 DEFAULT_SCENARIOS = ('paper', 'christmas')
 PRESET_CHOICES = ('corrected', 'paper', 'both')
 REFERENCE = ('agwo3', 'corrected')
+SEEDINGS = ('none', 'route')
 #: Planner options a scenario may set that the benchmark replaces or drops.
 _DROPPED_OPTIONS = ('algorithm', 'preset', 'seed', 'time_budget_s', 'max_nfev')
 
@@ -71,23 +73,29 @@ class Entry:
         Registry name (``de`` and ``cmaes`` included).
     preset : str
         ``corrected`` or ``paper`` for the GWO family, ``'-'`` for the others.
+    seeding : str
+        ``none`` (the optimizer alone, from the shared initial population) or ``route``
+        (the route-seeded planner: route stage, corridor seeds, polish).
 
     """
 
     algorithm: str
     preset: str
+    seeding: str = 'none'
 
     @property
     def key(self):
-        """Return ``algorithm/preset``, the entry's id in records."""
-        return f'{self.algorithm}/{self.preset}'
+        """Return ``algorithm/preset`` (``+route`` when route-seeded), the id in records."""
+        return f'{self.algorithm}/{self.preset}' + ('' if self.seeding == 'none' else
+                                                    f'+{self.seeding}')
 
     @property
     def label(self):
         """Return the printed name (``AGWO_3 (corrected)``, ``PSO``)."""
         with bench_algorithms():
             title = REGISTRY[self.algorithm].title
-        return title if self.preset == '-' else f'{title} ({self.preset})'
+        text = title if self.preset == '-' else f'{title} ({self.preset})'
+        return text if self.seeding == 'none' else f'{text} {self.seeding}-seeded'
 
 
 def parse_entries(algorithms=None, preset='both'):
@@ -97,7 +105,8 @@ def parse_entries(algorithms=None, preset='both'):
     Parameters
     ----------
     algorithms : None, str or iterable of str
-        Registry names or ``de``/``cmaes``; None selects :data:`DEFAULT_ALGORITHMS`.
+        Registry names or ``de``/``cmaes``, each optionally with ``+route`` (the
+        route-seeded planner); None selects :data:`DEFAULT_ALGORITHMS`.
     preset : str
         ``corrected``, ``paper`` or ``both`` (GWO-family algorithms only; the others
         have no preset and appear once).
@@ -122,14 +131,19 @@ def parse_entries(algorithms=None, preset='both'):
     entries = []
     with bench_algorithms():
         for name in algorithms:
-            if not str(name).strip():
+            name, _, seeding = str(name).strip().partition('+')
+            if not name:
                 continue
+            seeding = seeding or 'none'
+            if seeding not in SEEDINGS:
+                raise ValueError(f'algorithm suffix must be +route (route-seeded), got '
+                                 f'{name}+{seeding}')
             key = canonical_name(name)
             if REGISTRY[key].has_presets:
                 presets = ('corrected', 'paper') if preset == 'both' else (preset,)
             else:
                 presets = ('-',)
-            entries.extend(Entry(key, p) for p in presets)
+            entries.extend(Entry(key, p, seeding) for p in presets)
     entries = list(dict.fromkeys(entries))
     if not entries:
         raise ValueError('algorithms selects nothing; available: '
@@ -242,7 +256,8 @@ def search_encoding(env, start, goal, config):
     z_high = max(float(heights.max()) + config.d_t_max + config.z_margin_m, start[2], goal[2])
     if config.ceiling_m is not None:
         z_high = min(z_high, config.ceiling_m)
-    return PathEncoding.build(config.encoding, start, goal, config.n_waypoints, env.extent,
+    kind = getattr(config, 'resolved_encoding', config.encoding)
+    return PathEncoding.build(kind, start, goal, config.n_waypoints, env.extent,
                               (z_low, z_high), margin=0.0)
 
 
@@ -290,6 +305,60 @@ def run_seed_sequence(seed, scenario_name, run):
     return np.random.SeedSequence(seed, spawn_key=(zlib.crc32(scenario_name.encode()), run))
 
 
+def with_seeding(config, seeding):
+    """
+    Return ``config`` with the planner's ``seeding`` set explicitly.
+
+    Parameters
+    ----------
+    config : PlannerConfig
+        Settings.
+    seeding : str
+        ``none`` or ``route``.
+
+    Returns
+    -------
+    PlannerConfig
+        The settings; the peers and the old default run with ``seeding='none'`` whatever
+        the planner's default is.
+
+    Raises
+    ------
+    ValueError
+        On an unknown seeding, or ``route`` with a planner that has no route stage.
+
+    """
+    if seeding not in SEEDINGS:
+        raise ValueError(f'seeding must be one of {SEEDINGS}, got {seeding!r}')
+    if 'seeding' in {f.name for f in fields(PlannerConfig)}:
+        return config.replace(seeding=seeding)
+    if seeding != 'none':
+        raise ValueError("seeding 'route' needs a planner with the route stage")
+    return config
+
+
+def optimizer_seed(seed, scenario_name, run):
+    """
+    Return the optimizer seed of run ``run`` on ``scenario_name`` (shared by every entry).
+
+    Parameters
+    ----------
+    seed : int
+        Base seed.
+    scenario_name : str
+        Scenario name.
+    run : int
+        Run index.
+
+    Returns
+    -------
+    int
+        The seed :func:`run_start` returns with the initial population.
+
+    """
+    return int(run_seed_sequence(seed, scenario_name, run).spawn(2)[1].generate_state(1)[0])
+
+
 def run_start(seed, scenario_name, run, bounds, pop_size):
     """
     Return the shared initial population and optimizer seed of one run.
@@ -313,9 +382,9 @@ def run_start(seed, scenario_name, run, bounds, pop_size):
         ``(init_pop (pop_size, n_dim), optimizer_seed int)``.
 
     """
-    pop_seq, opt_seq = run_seed_sequence(seed, scenario_name, run).spawn(2)
+    pop_seq, _ = run_seed_sequence(seed, scenario_name, run).spawn(2)
     init_pop = uniform_population(np.random.default_rng(pop_seq), np.asarray(bounds), pop_size)
-    return init_pop, int(opt_seq.generate_state(1)[0])
+    return init_pop, optimizer_seed(seed, scenario_name, run)
 
 
 # ---------------------------------------------------------------------------------------
@@ -346,6 +415,11 @@ class PlanTask:
         Iterations.
     overrides : tuple
         Extra :class:`PlannerConfig` fields as ``(name, value)`` pairs.
+    seeding : str
+        ``none`` or ``route`` (see :class:`Entry`).
+    map_seed : int, optional
+        Set for a map of :mod:`agwo_planner.bench.maps`: ``scenario`` is then the map's
+        name and the map is generated with this seed.
 
     """
 
@@ -358,6 +432,8 @@ class PlanTask:
     pop_size: int
     max_iter: int
     overrides: tuple = ()
+    seeding: str = 'none'
+    map_seed: Optional[int] = None
 
 
 _WARM = set()
@@ -372,9 +448,27 @@ def _warm_up(env, start, goal, config):
     _WARM.add(key)
 
 
+def _problem(task):
+    """Return ``(env, start, goal, base config)`` of a task's scenario or map."""
+    if task.map_seed is not None:
+        from agwo_planner.bench.maps import get_map
+
+        m = get_map(task.scenario, task.map_seed)
+        config = m.config(pop_size=task.pop_size, max_iter=task.max_iter,
+                          **dict(task.overrides))
+        return m.env, m.start, m.goal, config
+    scenario = cached_scenario(task.scenario)
+    config = base_config(scenario, task.pop_size, task.max_iter, **dict(task.overrides))
+    return scenario.environment, scenario.start, scenario.goal, config
+
+
 def execute_plan_task(task):
     """
     Plan one run and check its result (top-level, so that process pools can pickle it).
+
+    An unseeded entry starts from the run's shared initial population; a route-seeded one
+    builds its own from the corridors (its encoding depends on the route) and shares only
+    the optimizer seed.
 
     Parameters
     ----------
@@ -388,7 +482,8 @@ def execute_plan_task(task):
         ``nfev``, ``nit``, ``code``, ``reason``, ``repair_rounds_used``, ``fuel``,
         ``threat``, ``length_m``, ``min_clearance_m``, ``knots`` (spline knots of the
         path, None on failure), ``history`` (best-so-far search objective of the first
-        round, one value per iteration) and the task's fields.
+        round, one value per iteration), ``route`` (route-stage statistics, empty
+        unseeded) and the task's fields.
 
     Raises
     ------
@@ -396,30 +491,34 @@ def execute_plan_task(task):
         If a plan reports success for a path that fails the dense verification.
 
     """
-    scenario = cached_scenario(task.scenario)
-    env = scenario.environment
+    env, start, goal, config = _problem(task)
     with bench_algorithms():
-        config = base_config(scenario, task.pop_size, task.max_iter, **dict(task.overrides))
-        bounds = search_bounds(env, scenario.start, scenario.goal, config)
-        init_pop, opt_seed = run_start(task.seed, task.scenario_name, task.run, bounds,
-                                       task.pop_size)
+        config = with_seeding(config, task.seeding)
+        opt_seed = optimizer_seed(task.seed, task.scenario_name, task.run)
+        init_pop = None
+        if task.seeding == 'none':
+            bounds = search_bounds(env, start, goal, config)
+            init_pop, _ = run_start(task.seed, task.scenario_name, task.run, bounds,
+                                    task.pop_size)
         preset = 'corrected' if task.preset == '-' else task.preset
         config = config.replace(algorithm=task.algorithm, preset=preset, seed=opt_seed)
-        _warm_up(env, scenario.start, scenario.goal, config)
-        result = plan(env, scenario.start, scenario.goal, config, init_pop=init_pop)
+        _warm_up(env, start, goal, config)
+        result = plan(env, start, goal, config, init_pop=init_pop)
     record = {'scenario': task.scenario_name, 'algorithm': task.algorithm,
-              'preset': task.preset, 'run': task.run, 'success': bool(result.success),
+              'preset': task.preset, 'seeding': task.seeding, 'run': task.run,
+              'success': bool(result.success),
               'fitness': None, 'runtime_s': float(result.runtime_s), 'nfev': int(result.nfev),
               'nit': int(result.nit), 'code': result.code, 'reason': result.reason,
               'repair_rounds_used': result.verification.get('repair_rounds_used'),
               'fuel': None, 'threat': None, 'length_m': None, 'min_clearance_m': None,
               'knots': None, 'verified': False, 'seed': opt_seed,
-              'history': np.asarray(result.history[:task.max_iter], dtype=float)}
+              'route': dict(getattr(result, 'route', None) or {}),
+              'history': _padded(result.history, task.max_iter)}
     if result.success:
         report = verify_path(env, result.path, d_t_min=config.d_t_min, limits=config.limits,
                              turn_vertices=result.waypoints)
-        ends_ok = (np.allclose(result.path[0], scenario.start, atol=1e-6)
-                   and np.allclose(result.path[-1], scenario.goal, atol=1e-6))
+        ends_ok = (np.allclose(result.path[0], start, atol=1e-6)
+                   and np.allclose(result.path[-1], goal, atol=1e-6))
         if not report.ok or not ends_ok:
             raise RuntimeError(
                 f'{task.algorithm} ({task.preset}) run {task.run} on {task.scenario_name} '
@@ -433,6 +532,15 @@ def execute_plan_task(task):
                       min_clearance_m=float(report.min_clearance_m),
                       knots=np.asarray(result.waypoints, dtype=float).tolist(), verified=True)
     return record
+
+
+def _padded(history, n):
+    """Return the first ``n`` values of a convergence curve, padded with its last (or NaN)."""
+    h = np.asarray(history, dtype=float)[:n]
+    if h.size == n:
+        return h
+    fill = h[-1] if h.size else math.nan
+    return np.concatenate([h, np.full(n - h.size, fill)])
 
 
 # ---------------------------------------------------------------------------------------
@@ -541,21 +649,40 @@ class PlanBenchmarkResult:
     runtime_s: float = 0.0
     machine: dict = field(default_factory=dict)
 
-    def record(self, scenario, algorithm, preset='-'):
+    def record(self, scenario, algorithm, preset='-', seeding='none'):
         """Return the record of ``algorithm``/``preset`` on ``scenario`` (KeyError if absent)."""
         with bench_algorithms():
             key = canonical_name(algorithm)
         for rec in self.records:
             if rec['scenario'] == scenario and rec['algorithm'] == key and \
-                    rec['preset'] == preset:
+                    rec['preset'] == preset and rec.get('seeding', 'none') == seeding:
                 return rec
-        raise KeyError((scenario, algorithm, preset))
+        raise KeyError((scenario, algorithm, preset, seeding))
 
     def to_dict(self):
         """Return a JSON-serialisable dict (settings, machine, records, runs)."""
         return json_safe({'benchmark': 'plan', 'settings': self.settings,
                           'runtime_s': self.runtime_s, 'machine': self.machine,
                           'records': self.records, 'runs': self.runs})
+
+
+def _execute(tasks, executor, progress, desc='bench plan'):
+    """Run ``tasks`` on ``executor``; return ``{task: record}`` (cancel the rest on error)."""
+    from tqdm import tqdm
+
+    results, futures = {}, {}
+    try:
+        futures = {executor.submit(execute_plan_task, task): task for task in tasks}
+        with tqdm(total=len(tasks), desc=desc, unit='plan', file=sys.stderr,
+                  disable=not progress) as bar:
+            for fut in as_completed(futures):
+                results[futures[fut]] = fut.result()
+                bar.update(1)
+    except BaseException:
+        for fut in futures:
+            fut.cancel()
+        raise
+    return results
 
 
 def run_plan_benchmark(scenarios=DEFAULT_SCENARIOS, algorithms=None, *, runs=10,
@@ -599,8 +726,6 @@ def run_plan_benchmark(scenarios=DEFAULT_SCENARIOS, algorithms=None, *, runs=10,
         On an unknown scenario, algorithm or preset, or invalid sizes.
 
     """
-    from tqdm import tqdm
-
     runs = check_int('runs', runs, 1)
     pop_size = check_int('pop_size', pop_size, 5)
     max_iter = check_int('max_iter', max_iter, 1)
@@ -618,7 +743,8 @@ def run_plan_benchmark(scenarios=DEFAULT_SCENARIOS, algorithms=None, *, runs=10,
     for sc in loaded:                                     # fail fast on bad overrides
         base_config(sc, pop_size, max_iter, **overrides)
     extra = tuple(sorted(overrides.items()))
-    tasks = [PlanTask(f, sc.name, e.algorithm, e.preset, r, seed, pop_size, max_iter, extra)
+    tasks = [PlanTask(f, sc.name, e.algorithm, e.preset, r, seed, pop_size, max_iter, extra,
+                      e.seeding)
              for f, sc in zip(files, loaded) for r in range(runs) for e in entries]
     settings = {'scenarios': names, 'scenario_files': files,
                 'entries': [e.key for e in entries], 'runs': runs, 'preset': preset,
@@ -629,19 +755,8 @@ def run_plan_benchmark(scenarios=DEFAULT_SCENARIOS, algorithms=None, *, runs=10,
     own = executor is None
     if own:
         executor = ProcessPoolExecutor(max_workers=max(1, min(os.cpu_count() or 1, len(tasks))))
-    results = {}
-    futures = []
     try:
-        futures = {executor.submit(execute_plan_task, task): task for task in tasks}
-        with tqdm(total=len(tasks), desc='bench plan', unit='plan', file=sys.stderr,
-                  disable=not progress) as bar:
-            for fut in as_completed(futures):
-                results[futures[fut]] = fut.result()
-                bar.update(1)
-    except BaseException:
-        for fut in futures:
-            fut.cancel()
-        raise
+        results = _execute(tasks, executor, progress)
     finally:
         if own:
             executor.shutdown(wait=True, cancel_futures=True)
@@ -650,15 +765,15 @@ def run_plan_benchmark(scenarios=DEFAULT_SCENARIOS, algorithms=None, *, runs=10,
     records, all_runs = [], []
     for sc in loaded:
         by_entry = {e: [results[t] for t in tasks
-                        if t.scenario_name == sc.name and (t.algorithm, t.preset) ==
-                        (e.algorithm, e.preset)] for e in entries}
+                        if t.scenario_name == sc.name and (t.algorithm, t.preset, t.seeding)
+                        == (e.algorithm, e.preset, e.seeding)] for e in entries}
         ref_entry = Entry(*REFERENCE)
         ref_values = ([r['fitness'] for r in by_entry[ref_entry]]
                       if ref_entry in by_entry else None)
         for e in entries:
             mine = sorted(by_entry[e], key=lambda r: r['run'])
             rec = {'scenario': sc.name, 'algorithm': e.algorithm, 'preset': e.preset,
-                   'key': e.key, 'label': e.label, **_stats(mine)}
+                   'seeding': e.seeding, 'key': e.key, 'label': e.label, **_stats(mine)}
             values = [r['fitness'] for r in mine]
             rec['values'] = values
             rec['runtimes'] = [r['runtime_s'] for r in mine]
@@ -838,3 +953,323 @@ def plot_plan_figures(result, outdir, prefix='plan'):
             curves, out / f'{prefix}_{name}_convergence.png', log=True,
             title=f"Mean best-so-far search objective over {s['runs']} runs, {name}"))
     return written
+
+
+# ---------------------------------------------------------------------------------------
+# The map suite (``agwo bench plan --suite maps``)
+# ---------------------------------------------------------------------------------------
+#: The peers of the map suite (unseeded, from the shared initial population).
+SUITE_PEERS = ('pso', 'gwo', 'de', 'cmaes')
+#: Old default (the paper's unseeded AGWO_3) and new default (route-seeded) of the planner.
+OLD_DEFAULT = Entry('agwo3', 'corrected', 'none')
+NEW_DEFAULT = Entry('agwo3', 'corrected', 'route')
+#: Targets of issue 10, printed (not asserted).
+TARGET_LENGTH_RATIO = 1.1
+TARGET_NO_ROUTE_S = 0.05
+TARGET_BEST_KNOWN_RATIO = 1.002
+TARGET_TIME_RATIO = 1.0
+
+
+def suite_entries(peers=SUITE_PEERS):
+    """
+    Return the entries of the map suite: old default, new default, then the peers.
+
+    Parameters
+    ----------
+    peers : str or iterable of str
+        Peer algorithms (unseeded; a GWO-family peer runs its corrected preset).
+
+    Returns
+    -------
+    list of Entry
+        ``[OLD_DEFAULT, NEW_DEFAULT, *peers]`` without repeats.
+
+    """
+    extra = parse_entries(peers, 'corrected') if peers else []
+    return list(dict.fromkeys([OLD_DEFAULT, NEW_DEFAULT] + extra))
+
+
+def _median(values):
+    vals = [v for v in values if v is not None]
+    return float(np.median(vals)) if vals else None
+
+
+def _ratio(a, b):
+    return None if a is None or b is None or not b else float(a / b)
+
+
+def run_map_suite(maps='maps', peers=SUITE_PEERS, *, runs=5, pop_size=30, max_iter=500,
+                  seed=0, map_seed=0, executor=None, progress=True, best_known=None):
+    """
+    Run the old default, the new default and the peers on every map of the suite.
+
+    Parameters
+    ----------
+    maps : str or sequence of str
+        Selection of :func:`agwo_planner.bench.maps.map_names` (``maps``, ``all`` =
+        maps plus paper and christmas, or names).
+    peers : str or iterable of str
+        Peer algorithms (default :data:`SUITE_PEERS`).
+    runs : int
+        Runs per map and entry.
+    pop_size, max_iter : int
+        Budget of every plan.
+    seed : int
+        Base seed of the runs.
+    map_seed : int
+        Seed of the generated maps.
+    executor : concurrent.futures.Executor, optional
+        Where plans run (default a process pool over the cores, shut down at the end).
+    progress : bool
+        Show a progress bar.
+    best_known : dict, optional
+        Best-known document (default the packaged ``best_known.json``).
+
+    Returns
+    -------
+    PlanBenchmarkResult
+        ``records`` one per (map, entry) with ``verified``, ``median``, ``best_known``,
+        ``median_over_best_known``, ``median_length_m``, ``length_over_grid_route``,
+        ``no_route`` (runs answered NO_ROUTE) and ``no_route_time_s``, ``runtime_median_s``;
+        ``settings['maps']`` the per-map facts (solvable, grid route length and time).
+
+    Raises
+    ------
+    ValueError
+        On an unknown map or algorithm, or bad sizes.
+
+    """
+    from agwo_planner.bench.maps import get_map, grid_route, load_best_known, map_names
+
+    runs = check_int('runs', runs, 1)
+    pop_size = check_int('pop_size', pop_size, 5)
+    max_iter = check_int('max_iter', max_iter, 1)
+    seed = check_int('seed', seed, 0)
+    map_seed = check_int('map_seed', map_seed, 0)
+    names = map_names(maps)
+    entries = suite_entries(peers)
+    known = (load_best_known() if best_known is None else best_known)['maps']
+    facts = {}
+    for name in names:
+        m = get_map(name, map_seed)
+        route = grid_route(m)
+        facts[name] = {**m.summary(), 'grid_route_ok': bool(route.ok),
+                       'grid_route_m': float(route.lengths[0]) if route.ok else None,
+                       'grid_route_time_s': float(route.runtime_s),
+                       'best_known': (known.get(name) or {}).get('fitness')}
+        if route.ok != m.solvable:
+            raise RuntimeError(f'map {name}: the route stage says {route.code} but the map is '
+                               f'built {"solvable" if m.solvable else "unsolvable"}')
+    tasks = [PlanTask(n, n, e.algorithm, e.preset, r, seed, pop_size, max_iter, (),
+                      e.seeding, map_seed)
+             for n in names for r in range(runs) for e in entries]
+    machine = {'start': machine_info()}
+    t0 = time.perf_counter()
+    own = executor is None
+    if own:
+        executor = ProcessPoolExecutor(max_workers=max(1, min(os.cpu_count() or 1, len(tasks))))
+    try:
+        results = _execute(tasks, executor, progress, desc='bench maps')
+    finally:
+        if own:
+            executor.shutdown(wait=True, cancel_futures=True)
+    runtime = time.perf_counter() - t0
+    machine['end_loadavg_1_5_15'] = machine_info()['loadavg_1_5_15']
+    records, all_runs = [], []
+    for name in names:
+        f = facts[name]
+        for e in entries:
+            mine = sorted((results[t] for t in tasks if t.scenario_name == name and
+                           (t.algorithm, t.preset, t.seeding) ==
+                           (e.algorithm, e.preset, e.seeding)), key=lambda r: r['run'])
+            ok = [r for r in mine if r['success']]
+            no_route = [r for r in mine if r['code'] == 'NO_ROUTE']
+            med = _median([r['fitness'] for r in ok])
+            med_len = _median([r['length_m'] for r in ok])
+            rec = {'scenario': name, 'algorithm': e.algorithm, 'preset': e.preset,
+                   'seeding': e.seeding, 'key': e.key, 'label': e.label,
+                   'solvable': f['solvable'], 'runs': len(mine), 'verified': len(ok),
+                   'median': med, 'best': min((r['fitness'] for r in ok), default=None),
+                   'best_known': f['best_known'],
+                   'median_over_best_known': _ratio(med, f['best_known']),
+                   'median_length_m': med_len, 'grid_route_m': f['grid_route_m'],
+                   'length_over_grid_route': _ratio(med_len, f['grid_route_m']),
+                   'no_route': len(no_route),
+                   'no_route_time_s': _median([r['runtime_s'] for r in no_route]),
+                   'runtime_median_s': _median([r['runtime_s'] for r in mine]),
+                   'runtime_mean_s': float(np.mean([r['runtime_s'] for r in mine])),
+                   'nfev_mean': float(np.mean([r['nfev'] for r in mine])),
+                   'codes': [r['code'] for r in mine], 'values': [r['fitness'] for r in mine],
+                   'runtimes': [r['runtime_s'] for r in mine],
+                   'all_verified': all(r['verified'] for r in ok)}
+            best_run = min(ok, key=lambda r: r['fitness']) if ok else None
+            rec['best_knots'] = None if best_run is None else best_run['knots']
+            records.append(rec)
+            all_runs.extend({k: v for k, v in r.items() if k != 'history'} for r in mine)
+    settings = {'suite': maps if isinstance(maps, str) else list(maps), 'scenarios': names,
+                'maps': facts, 'entries': [e.key for e in entries],
+                'labels': {e.key: e.label for e in entries}, 'runs': runs,
+                'pop_size': pop_size, 'max_iter': max_iter, 'budget_nfev': pop_size * max_iter,
+                'seed': seed, 'map_seed': map_seed, 'old_default': OLD_DEFAULT.key,
+                'new_default': NEW_DEFAULT.key}
+    out = PlanBenchmarkResult(records, all_runs, settings, runtime, machine)
+    out.settings['targets'] = suite_targets(out.to_dict())
+    return out
+
+
+def suite_targets(data):
+    """
+    Return issue 10's targets evaluated on a map-suite result (printed, not asserted).
+
+    Parameters
+    ----------
+    data : dict
+        JSON dict of :func:`run_map_suite`.
+
+    Returns
+    -------
+    list of dict
+        ``target``, ``value`` (text), ``met`` (bool or None when not measurable).
+
+    """
+    recs = {(r['scenario'], r['key']): r for r in data['records']}
+    new, old = data['settings']['new_default'], data['settings']['old_default']
+    facts = data['settings']['maps']
+    out = []
+
+    def add(target, value, met):
+        out.append({'target': target, 'value': value, 'met': met})
+
+    solvable = [n for n, f in facts.items() if f['grid_route_ok'] and n in
+                {s for s, _ in recs}]
+    unsolvable = [n for n, f in facts.items() if not f['grid_route_ok']]
+    missed = [n for n in solvable if recs[(n, new)]['verified'] < recs[(n, new)]['runs']]
+    add('new default: a verified path in every run on every map with a grid route',
+        f'{len(solvable) - len(missed)}/{len(solvable)} maps'
+        + (f' (short: {", ".join(missed)})' if missed else ''), not missed)
+    slow = [n for n in unsolvable if recs[(n, new)]['no_route'] < recs[(n, new)]['runs']
+            or (recs[(n, new)]['no_route_time_s'] or math.inf) >= TARGET_NO_ROUTE_S]
+    times = [recs[(n, new)]['no_route_time_s'] for n in unsolvable]
+    add(f'new default: "no route" on every map without one, in < '
+        f'{1e3 * TARGET_NO_ROUTE_S:.0f} ms',
+        f'{len(unsolvable) - len(slow)}/{len(unsolvable)} maps, median times '
+        + ', '.join('-' if t is None else f'{1e3 * t:.1f} ms' for t in times),
+        not slow if unsolvable else None)
+    ratios = {n: recs[(n, new)]['length_over_grid_route'] for n in solvable}
+    over = [n for n, v in ratios.items() if v is None or v > TARGET_LENGTH_RATIO]
+    worst = max((v for v in ratios.values() if v is not None), default=None)
+    add(f'new default: median path length <= {TARGET_LENGTH_RATIO} x the grid route',
+        f'{len(solvable) - len(over)}/{len(solvable)} maps, worst '
+        f'{"-" if worst is None else f"{worst:.3f}"}'
+        + (f' (over: {", ".join(over)})' if over else ''), not over)
+    for name in ('paper', 'christmas'):
+        if (name, new) not in recs:
+            continue
+        r = recs[(name, new)]
+        ratio = r['median_over_best_known']
+        add(f'{name}: median <= {TARGET_BEST_KNOWN_RATIO} x best known, all runs verified',
+            f"median/best known {'-' if ratio is None else f'{ratio:.4f}'}, "
+            f"{r['verified']}/{r['runs']} verified",
+            None if ratio is None else bool(ratio <= TARGET_BEST_KNOWN_RATIO
+                                            and r['verified'] == r['runs']))
+    if ('paper', new) in recs and ('paper', old) in recs:
+        a, b = recs[('paper', new)]['runtime_median_s'], recs[('paper', old)]['runtime_median_s']
+        ratio = _ratio(a, b)
+        add(f'paper: plan time new/old <= {TARGET_TIME_RATIO}',
+            f'{a:.3f} s / {b:.3f} s = {ratio:.3f}', bool(ratio <= TARGET_TIME_RATIO))
+    return out
+
+
+def _cell(rec):
+    text = f"{rec['verified']}/{rec['runs']}"
+    if rec['median_over_best_known'] is not None:
+        text += f" {rec['median_over_best_known']:.3f}"
+    elif not rec['solvable']:
+        text += f" NR {rec['no_route']}"
+    return text
+
+
+def suite_rows(data):
+    """
+    Return the map-suite tables as ``{name: (header, rows)}`` of strings.
+
+    ``overview``: per map, its difficulty, grid route and best known, and per entry
+    ``verified/runs`` and median / best known (``NR k``: k runs answered no route).
+    ``defaults``: the old and the new default side by side (verified, median / best known,
+    median length / grid route, median plan time, no-route time).
+
+    Parameters
+    ----------
+    data : dict
+        JSON dict of :func:`run_map_suite`.
+
+    Returns
+    -------
+    dict
+        The two tables.
+
+    """
+    s = data['settings']
+    recs = {(r['scenario'], r['key']): r for r in data['records']}
+    labels = s['labels']
+    head = ['Map', 'Diff.', 'Grid route (m)', 'Best known'] + [labels[k] for k in s['entries']]
+    rows = []
+    for name in s['scenarios']:
+        f = s['maps'][name]
+        rows.append([name, str(f['difficulty']), _fmt(f['grid_route_m'], 1)
+                     if f['grid_route_ok'] else 'none', _fmt(f['best_known'], 4)]
+                    + [_cell(recs[(name, k)]) for k in s['entries']])
+    dhead = ['Map', 'Verified old/new', 'Median/best known old', 'new',
+             'Length/grid route old', 'new', 'Plan time old (s)', 'new (s)',
+             'No route new (ms)']
+    drows = []
+    for name in s['scenarios']:
+        o, n = recs[(name, s['old_default'])], recs[(name, s['new_default'])]
+        drows.append([name, f"{o['verified']}/{o['runs']} / {n['verified']}/{n['runs']}",
+                      _fmt(o['median_over_best_known']), _fmt(n['median_over_best_known']),
+                      _fmt(o['length_over_grid_route'], 3),
+                      _fmt(n['length_over_grid_route'], 3),
+                      _fmt(o['runtime_median_s'], 3), _fmt(n['runtime_median_s'], 3),
+                      '-' if n['no_route_time_s'] is None
+                      else f"{1e3 * n['no_route_time_s']:.1f}"])
+    return {'overview': (head, rows), 'defaults': (dhead, drows)}
+
+
+def _text_table(header, rows):
+    widths = [max(len(str(x)) for x in col) for col in zip(header, *rows)]
+
+    def line(cells):
+        left = str(cells[0]).ljust(widths[0])
+        return '  '.join([left] + [str(c).rjust(w) for c, w in zip(cells[1:],
+                                                                   widths[1:])]).rstrip()
+
+    return '\n'.join([line(header), '-' * len(line(header))] + [line(r) for r in rows])
+
+
+def format_suite_table(result):
+    """
+    Format a map-suite result as plain-text tables and the targets.
+
+    Parameters
+    ----------
+    result : PlanBenchmarkResult or dict
+        Of :func:`run_map_suite`, or its JSON dict.
+
+    Returns
+    -------
+    str
+        Caption, the two tables of :func:`suite_rows` and one line per target.
+
+    """
+    data = result.to_dict() if isinstance(result, PlanBenchmarkResult) else result
+    s = data['settings']
+    tables = suite_rows(data)
+    caption = (f"map suite: {len(s['scenarios'])} maps, {s['runs']} runs, pop {s['pop_size']} "
+               f"x {s['max_iter']} iterations, seed {s['seed']}, map seed {s['map_seed']}; "
+               'cells: verified/runs and median fitness / best known (NR k: k runs answered '
+               '"no route")')
+    targets = '\n'.join(f"[{'met' if t['met'] else ('n/a' if t['met'] is None else 'MISSED')}]"
+                        f" {t['target']}: {t['value']}" for t in s['targets'])
+    return '\n\n'.join([caption, _text_table(*tables['overview']),
+                        'old default (seeding none) vs new default (route-seeded):',
+                        _text_table(*tables['defaults']), 'targets:\n' + targets])

@@ -4,8 +4,9 @@
 The ``agwo bench`` subcommand group.
 
 ``agwo bench functions`` runs the F1-F23 suite (Tables 2-4), ``agwo bench plan`` the
-path-planning comparison (Table 5, Figures 7-9) and ``agwo bench speed`` the timing and
-memory benchmark.
+path-planning comparison (Table 5, Figures 7-9; ``--suite maps`` the map suite of
+increasing difficulty, old against new default planner) and ``agwo bench speed`` the
+timing and memory benchmark.
 
 Heavy imports (the runner, matplotlib, tqdm) happen only when a benchmark runs, so
 that ``agwo --help`` stays fast.
@@ -102,6 +103,15 @@ def _add_plan_parser(bench_sub):
     plan.add_argument('--waypoints', type=int, default=None,
                       help="free waypoints of the encoding (default: the scenario's)")
     plan.add_argument('--seed', type=int, default=0, help='base seed >= 0 (default %(default)s)')
+    plan.add_argument('--suite', choices=('maps', 'all'), default=None,
+                      help='run the map suite instead of --scenarios: the old default '
+                           '(AGWO_3, no seeding), the new default (route-seeded) and the '
+                           'peers (--algorithms, default pso,gwo,de,cmaes) on 23 generated '
+                           "occupancy and elevation maps ('all': plus paper and christmas)")
+    plan.add_argument('--maps', default=None,
+                      help='with --suite: comma-separated map names instead of the whole suite')
+    plan.add_argument('--map-seed', type=int, default=0,
+                      help='seed of the generated maps (default %(default)s)')
     _add_common(plan)
     plan.set_defaults(func=run_plan)
 
@@ -225,6 +235,8 @@ def run_plan(args):
                                              run_plan_benchmark)
 
     workers = _checked_workers(args)
+    if args.suite is not None or args.maps is not None:
+        return _run_suite(args, workers)
     overrides = {} if args.waypoints is None else {'n_waypoints': args.waypoints}
     with ProcessPoolExecutor(max_workers=workers) as executor:
         result = run_plan_benchmark(
@@ -240,6 +252,34 @@ def run_plan(args):
     if args.plot is not None:
         paths = plot_plan_figures(result, args.plot)
         print(f'wrote {len(paths)} plot(s) to {args.plot}', file=sys.stderr)
+    return 0
+
+
+def _run_suite(args, workers):
+    """Run ``agwo bench plan --suite``: the map suite, its tables and targets."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from agwo_planner.bench.planning import format_suite_table, run_map_suite, SUITE_PEERS
+
+    if args.plot is not None:
+        raise ValueError('--plot is not available with --suite (the tables and --json are)')
+    if args.waypoints is not None:
+        raise ValueError('--waypoints is not available with --suite (each map sets its own)')
+    if args.preset != 'both':
+        raise ValueError('--preset is not available with --suite (the suite runs the '
+                         'corrected presets)')
+    selection = args.maps if args.maps is not None else (args.suite or 'maps')
+    peers = SUITE_PEERS if args.algorithms is None else args.algorithms
+    with ProcessPoolExecutor(max_workers=workers) as executor:
+        result = run_map_suite(selection, peers, runs=args.runs, pop_size=args.pop,
+                               max_iter=args.iters, seed=args.seed, map_seed=args.map_seed,
+                               executor=executor, progress=not args.no_progress)
+    print(format_suite_table(result))
+    print(f'runtime {result.runtime_s:.1f} s on {workers} worker(s); load average at start '
+          f"{result.machine['start']['loadavg_1_5_15']}, at end "
+          f"{result.machine['end_loadavg_1_5_15']}")
+    if args.json is not None:
+        _write_json(args.json, result.to_dict())
     return 0
 
 
