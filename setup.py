@@ -22,7 +22,7 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*']),
-    package_data={package_name: ['data/*.yaml', 'data/scenarios/*.yaml']},
+    package_data={package_name: ['data/*.yaml', 'data/*.json', 'data/scenarios/*.yaml']},
     include_package_data=True,
     data_files=_data_files(),
     python_requires='>=3.10',

@@ -27,9 +27,12 @@ import time
 
 from agwo_planner.bench.common import json_safe, machine_info
 from agwo_planner.bench.functions import format_value, plot_convergence, run_function_benchmark
-from agwo_planner.bench.planning import (cached_scenario, plot_plan_figures, rank_sum_test,
-                                         resolve_scenario, run_plan_benchmark, table_rows,
-                                         verdict)
+from agwo_planner.bench.maps import load_best_known
+from agwo_planner.bench.planning import (cached_scenario, DEFAULT_ALGORITHMS, NEW_DEFAULT,
+                                         OLD_DEFAULT, plot_plan_figures, rank_sum_test,
+                                         resolve_scenario, run_map_suite, run_plan_benchmark,
+                                         suite_rows, table_rows, TARGET_BEST_KNOWN_RATIO,
+                                         TARGET_TIME_RATIO, verdict)
 from agwo_planner.bench.speed import plot_speed, run_speed_benchmark, speed_rows
 from agwo_planner.optim.benchmarks import get_function, parse_function_names
 from agwo_planner.optim.registry import make_optimizer, REGISTRY
@@ -52,6 +55,8 @@ A_FUNCTIONS = ('F1', 'F9', 'F17', 'F19')
 DEFAULT_FUNCTIONS = 'F1-F11,F14-F19'
 #: AGWO's two ingredients one at a time (eq. 21 schedule; adaptive weights), for Table 5.
 ABLATION = 'agwo1,agwo2'
+#: Table 5's algorithms plus the route-seeded planner (the new default of issue 10).
+PLAN_ALGORITHMS = DEFAULT_ALGORITHMS + ('agwo3+route',)
 
 
 # ---------------------------------------------------------------------------------------
@@ -69,6 +74,11 @@ def parse_args(argv=None):
     parser.add_argument('--scenarios', default='paper,christmas')
     parser.add_argument('--plan-runs', type=int, default=20)
     parser.add_argument('--plan-iters', type=int, default=500)
+    parser.add_argument('--suite-runs', type=int, default=3,
+                        help='runs per map and entry of the map suite (default %(default)s)')
+    parser.add_argument('--suite-maps', default='maps',
+                        help="maps of the suite: 'maps' (all generated) or names")
+    parser.add_argument('--no-suite', action='store_true', help='skip the map suite')
     parser.add_argument('--speed-quick', action='store_true',
                         help='the quick speed benchmark (smoke tests)')
     parser.add_argument('--workers', type=int, default=None)
@@ -174,7 +184,8 @@ def run_benchmarks(args, data_dir):
                                      'load_start': load0,
                                      'load_end': machine_info()['loadavg_1_5_15']}
         t0 = time.perf_counter()
-        plan = run_plan_benchmark(args.scenarios, runs=args.plan_runs, preset='both',
+        plan = run_plan_benchmark(args.scenarios, PLAN_ALGORITHMS, runs=args.plan_runs,
+                                  preset='both',
                                   max_iter=args.plan_iters, seed=args.seed, executor=pool,
                                   progress=progress)
         docs['plan'] = _round_plan_curves(plan.to_dict())
@@ -190,6 +201,17 @@ def run_benchmarks(args, data_dir):
             'runtime_s': time.perf_counter() - t0,
             'load_start': ablation.machine['start']['loadavg_1_5_15'],
             'load_end': ablation.machine['end_loadavg_1_5_15']}
+        if not args.no_suite:
+            t0 = time.perf_counter()
+            res = run_map_suite(args.suite_maps, runs=args.suite_runs, max_iter=args.plan_iters,
+                                seed=args.seed, executor=pool, progress=progress)
+            doc = res.to_dict()
+            for run in doc['runs']:
+                run.pop('knots', None)
+            docs['suite'] = doc
+            meta['sections']['suite'] = {'runtime_s': time.perf_counter() - t0,
+                                         'load_start': res.machine['start']['loadavg_1_5_15'],
+                                         'load_end': res.machine['end_loadavg_1_5_15']}
     t0 = time.perf_counter()
     docs['speed'] = run_speed_benchmark(quick=args.speed_quick, progress=progress)
     meta['sections']['speed'] = {'runtime_s': time.perf_counter() - t0,
@@ -220,6 +242,8 @@ def load_benchmarks(data_dir):
         if not path.is_file():
             raise ValueError(f'--reuse: {path} is missing; run without --reuse first')
         docs[key] = json.loads(path.read_text(encoding='utf-8'))
+    if (data_dir / 'suite.json').is_file():               # optional (older data lack it)
+        docs['suite'] = json.loads((data_dir / 'suite.json').read_text(encoding='utf-8'))
     return docs
 
 
@@ -420,7 +444,7 @@ def plan_tables(docs, published):
         if fails:
             text += '\n\nFailed runs (no verified path; no fitness): ' + '; '.join(fails) + '.'
         five = [r for r in recs if r['algorithm'] in ('agwo3', 'mfo', 'pso', 'gwo', 'eo')
-                and r['preset'] in ('corrected', '-')]
+                and r['preset'] in ('corrected', '-') and r.get('seeding', 'none') == 'none']
         n = min(5, s['runs'])
         per_run = []
         for k in range(n):
@@ -480,7 +504,7 @@ def ablation(docs):
         for alg, key, _, _ in ABLATION_ROWS:
             for rec in docs[key]['records']:
                 if rec['scenario'] == name and rec['algorithm'] == alg and \
-                        rec['preset'] == 'corrected':
+                        rec['preset'] == 'corrected' and rec.get('seeding', 'none') == 'none':
                     recs[alg] = rec
         if len(recs) < len(ABLATION_ROWS):
             continue
@@ -710,7 +734,8 @@ def findings(docs, agreement):
             continue
         groups = {v: [r['label'] for r in recs.values() if r.get('verdict') == v]
                   for v in ('better', 'similar', 'worse')}
-        ranked = sorted((r for r in recs.values() if r['mean'] is not None),
+        ranked = sorted((r for r in recs.values() if r['mean'] is not None
+                         and r.get('seeding', 'none') == 'none'),
                         key=lambda r: (-r['success_rate'], r['mean']))
         order = ', '.join(f"{r['label']} {r['mean']:.3f} ({r['successes']}/{r['runs']})"
                           for r in ranked)
@@ -719,7 +744,7 @@ def findings(docs, agreement):
                 f"{', '.join(groups['better']) or 'none'}; similar "
                 f"{', '.join(groups['similar']) or 'none'}; worse "
                 f"{', '.join(groups['worse']) or 'none'}.  Ranking (success rate, then mean "
-                f'fitness): {order}.')
+                f'fitness, unseeded optimizers at equal budget): {order}.')
         if ranked and ranked[0]['key'] != 'agwo3/corrected':
             facts['path_best_other'].append((name, ranked[0]['label']))
         refs = [r for r in recs.values() if r['algorithm'] in ('de', 'cmaes', 'pso')]
@@ -812,6 +837,136 @@ def _gwo_presets(docs):
     return ("GWO's paper and corrected presets differ only while fewer than three leaders "
             'exist (origin leaders), which never happens after the first batch of the path '
             f"problem: their rows coincide ({', '.join(f'`{n}`' for n in same)}).")
+
+
+def scenario_targets(plan, best_known):
+    """
+    Return issue 10's targets on the Table 5 scenarios (new vs old default, best known).
+
+    Parameters
+    ----------
+    plan : dict
+        The Table 5 JSON (with the route-seeded entry).
+    best_known : dict
+        The best-known document.
+
+    Returns
+    -------
+    list of dict
+        ``target``, ``value``, ``met`` per check.
+
+    """
+    out = []
+    recs = {(r['scenario'], r['key']): r for r in plan['records']}
+    for name in plan['settings']['scenarios']:
+        new, old = recs.get((name, NEW_DEFAULT.key)), recs.get((name, OLD_DEFAULT.key))
+        if new is None:
+            continue
+        known = (best_known['maps'].get(name) or {}).get('fitness')
+        med = new['median']
+        ratio = None if med is None or known is None else med / known
+        out.append({'target': f'{name}: new default median <= {TARGET_BEST_KNOWN_RATIO} x '
+                              'best known, every run verified',
+                    'value': f'median {_plain(med)} / best known {_plain(known)} = '
+                             f"{'-' if ratio is None else f'{ratio:.4f}'}, "
+                             f"{new['successes']}/{new['runs']} verified",
+                    'met': None if ratio is None else bool(
+                        ratio <= TARGET_BEST_KNOWN_RATIO and new['successes'] == new['runs'])})
+        if old is not None:
+            a, b = float(np.median(new['runtimes'])), float(np.median(old['runtimes']))
+            out.append({'target': f'{name}: median plan time new/old <= {TARGET_TIME_RATIO}',
+                        'value': f'{a:.3f} s / {b:.3f} s = {a / b:.3f}',
+                        'met': bool(a / b <= TARGET_TIME_RATIO)})
+    return out
+
+
+def _target_lines(targets):
+    mark = {True: 'met', False: '**missed**', None: 'not measurable'}
+    return [f"- {t['target']}: {t['value']} ({mark[t['met']]})" for t in targets]
+
+
+def suite_section(docs):
+    """
+    Return the markdown of the map-suite section (issue 10: old vs new default).
+
+    Parameters
+    ----------
+    docs : dict
+        The JSON documents (``suite`` and ``plan``).
+
+    Returns
+    -------
+    list of str
+        Lines; empty without a ``suite`` document.
+
+    """
+    if 'suite' not in docs:
+        return []
+    data = docs['suite']
+    s = data['settings']
+    best_known = load_best_known()
+    plan_runs = docs['plan']['settings']['runs']
+    recs = {(r['scenario'], r['key']): r for r in data['records']}
+    new, old = s['new_default'], s['old_default']
+    solvable = [n for n in s['scenarios'] if s['maps'][n]['grid_route_ok']]
+    unsolvable = [n for n in s['scenarios'] if not s['maps'][n]['grid_route_ok']]
+    found_new = sum(recs[(n, new)]['verified'] > 0 for n in solvable)
+    found_old = sum(recs[(n, old)]['verified'] > 0 for n in solvable)
+    settings = best_known.get('settings', {})
+    map_rows = []
+    for name in s['scenarios']:
+        f = s['maps'][name]
+        map_rows.append([f'`{name}`', f['kind'], str(f['difficulty']),
+                         f"{f['nodes'][1]} x {f['nodes'][0]} @ {f['cell_m']:g} m",
+                         'yes' if f['solvable'] else '**no**',
+                         '-' if f['grid_route_m'] is None else f"{f['grid_route_m']:.1f}",
+                         _plain(f['best_known']), f['description']])
+    tables = suite_rows(data)
+    lines = [
+        '## Map suite: old vs new default planner (issue 10)',
+        '',
+        f"{len(s['scenarios'])} generated maps of increasing difficulty "
+        '(`agwo_planner/bench/maps.py`, map seed '
+        f"{s['map_seed']}): occupancy maps (nav2 style, 100 x 100 or 200 x 200 cells at 0.5 m; "
+        'occupied and unknown cells raised to a wall at the altitude ceiling as the ROS planner '
+        'node does it; 1 m clearance, `d_t_max` 4 m, `z_margin_m` 2 m, so walls and ceiling at '
+        '6 m, 0.5 m search margin, fitness = path length in metres) and elevation maps (10 x '
+        '10 km, 50 m nodes, Gaussian threat peaks with their cones, a 1500 m ceiling below the '
+        'summits; paper settings).  **Old default**: AGWO_3 (corrected), no seeding (the '
+        "paper's method); **new default**: the route-seeded planner (route stage, corridor "
+        'seeds, polish); peers unseeded from the shared initial population.  '
+        f"{s['runs']} runs per map and entry (reduced from the {plan_runs} of Table 5 to keep "
+        f"`make results` short), {s['pop_size']} x {s['max_iter']} = {s['budget_nfev']} "
+        'evaluations per plan.  Grid route = length of the best corridor of the route stage on '
+        'the coarse grid (`agwo_planner/planning/route.py`).  Best known = '
+        '`agwo_planner/data/best_known.json` (`scripts/best_known_maps.py`: CMA-ES with '
+        f"restarts and DE, {settings.get('budget_per_run', '?')} evaluations per run, "
+        f"waypoints {settings.get('waypoints', '?')}, free3d encoding, verified paths only); "
+        'these are upper bounds on the optimum, so a ratio below 1 is a new best.',
+        '',
+        f'A verified path on {found_new}/{len(solvable)} maps with a grid route with the new '
+        f'default, {found_old}/{len(solvable)} with the old one; on the {len(unsolvable)} maps '
+        'without one the new default answers "no route" in '
+        + ', '.join('-' if recs[(n, new)]['no_route_time_s'] is None else
+                    f"{1e3 * recs[(n, new)]['no_route_time_s']:.0f} ms" for n in unsolvable)
+        + ' (median plan time), the old default searches its whole budget ('
+        + ', '.join(f"{recs[(n, old)]['runtime_median_s']:.2f} s" for n in unsolvable)
+        + ') and fails.',
+        '',
+        '### Targets',
+        '',
+    ]
+    lines += _target_lines(s['targets'] + scenario_targets(docs['plan'], best_known))
+    lines += ['', '(Paper and Christmas: from the Table 5 run above, '
+              f'{plan_runs} runs.)', '', '### The maps', '',
+              _md_table(['Map', 'Kind', 'Difficulty', 'Nodes', 'Solvable', 'Grid route (m)',
+                         'Best known', 'What makes it hard'], map_rows), '',
+              '### Every entry', '',
+              'Cells: verified runs / runs, then median fitness / best known; `NR k`: k runs '
+              'answered "no route" (maps without a solution).', '',
+              _md_table(*tables['overview']), '', '### Old against new default', '',
+              _md_table(*tables['defaults']), '']
+    return lines
 
 
 def write_report(docs, figures, published, out_dir):
@@ -928,6 +1083,7 @@ def write_report(docs, figures, published, out_dir):
                   abl, '']
     for p in figures.get('plan', []):
         lines.append(f'![{p.stem}]({p.as_posix()})')
+    lines += [''] + suite_section(docs)
     lines += ['', '## Speed', '', speed_tables(docs), '']
     for p in figures.get('speed', []):
         lines.append(f'![{p.stem}]({p.as_posix()})')
@@ -940,6 +1096,8 @@ def write_report(docs, figures, published, out_dir):
         '.venv/bin/python scripts/make_results.py --reuse   # report and figures from docs/data',
         f'.venv/bin/agwo bench functions --preset paper --functions {DEFAULT_FUNCTIONS} --runs 20',
         '.venv/bin/agwo bench plan --runs 20 --json plan.json --plot figs/',
+        '.venv/bin/agwo bench plan --suite maps --runs 3 --json suite.json',
+        'nice -n 10 .venv/bin/python scripts/best_known_maps.py   # best_known.json',
         '.venv/bin/agwo bench speed --json speed.json',
         '```',
         '',

@@ -14,6 +14,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ['--functions', 'F1,F9,F14', '--function-runs', '2', '--function-iters', '5',
         '--scenarios', 'paper', '--plan-runs', '2', '--plan-iters', '40', '--speed-quick',
+        '--suite-maps', 'occ_wall_gap,occ_closed_wall', '--suite-runs', '1',
         '--workers', '2', '--no-progress']
 
 
@@ -41,7 +42,9 @@ def test_report_has_every_section_and_its_figures(generated):
                    '### Table 5, scenario `paper`', 'Every reported path passed verification: '
                    'yes', '### Published Table 5', '#### Paper-budget plans',
                    '#### Vectorized against scalar', 'load averages', 'CMA-ES', 'DE',
-                   'AGWO_3 corrected vs paper preset', 'Paper-budget plan time'):
+                   'AGWO_3 corrected vs paper preset', 'Paper-budget plan time',
+                   '## Map suite: old vs new default planner', '### Targets',
+                   '`occ_closed_wall`', 'AGWO_3 (corrected) route-seeded'):
         assert needle in text, needle
     assert '5.3545 (4.3607)' in text                 # published GWO F14, next to ours
     assert '| **F9** | published | 2.7839 (5.6442)' in text
@@ -50,7 +53,7 @@ def test_report_has_every_section_and_its_figures(generated):
     for link in links:
         assert (out / link).is_file(), link
     for name in ('functions_paper', 'functions_corrected', 'functions_shifted_paper',
-                 'functions_shifted_corrected', 'plan', 'speed', 'a_schedule', 'meta'):
+                 'functions_shifted_corrected', 'plan', 'speed', 'a_schedule', 'meta', 'suite'):
         json.loads((out / 'data' / f'{name}.json').read_text())
 
 

@@ -109,7 +109,8 @@ def parse_entries(algorithms=None, preset='both'):
         route-seeded planner); None selects :data:`DEFAULT_ALGORITHMS`.
     preset : str
         ``corrected``, ``paper`` or ``both`` (GWO-family algorithms only; the others
-        have no preset and appear once).
+        have no preset and appear once; ``both`` gives a route-seeded entry its
+        corrected preset only).
 
     Returns
     -------
@@ -139,7 +140,9 @@ def parse_entries(algorithms=None, preset='both'):
                 raise ValueError(f'algorithm suffix must be +route (route-seeded), got '
                                  f'{name}+{seeding}')
             key = canonical_name(name)
-            if REGISTRY[key].has_presets:
+            if REGISTRY[key].has_presets and seeding != 'none' and preset == 'both':
+                presets = ('corrected',)             # the route-seeded planner is a product
+            elif REGISTRY[key].has_presets:
                 presets = ('corrected', 'paper') if preset == 'both' else (preset,)
             else:
                 presets = ('-',)
