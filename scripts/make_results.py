@@ -29,10 +29,10 @@ from agwo_planner.bench.common import json_safe, machine_info
 from agwo_planner.bench.functions import format_value, plot_convergence, run_function_benchmark
 from agwo_planner.bench.maps import load_best_known
 from agwo_planner.bench.planning import (cached_scenario, DEFAULT_ALGORITHMS, NEW_DEFAULT,
-                                         OLD_DEFAULT, plot_plan_figures, rank_sum_test,
-                                         resolve_scenario, run_map_suite, run_plan_benchmark,
-                                         suite_rows, table_rows, TARGET_BEST_KNOWN_RATIO,
-                                         TARGET_TIME_RATIO, verdict)
+                                         OLD_DEFAULT, plot_plan_figures, plot_suite_maps,
+                                         rank_sum_test, resolve_scenario, run_map_suite,
+                                         run_plan_benchmark, suite_rows, table_rows,
+                                         TARGET_BEST_KNOWN_RATIO, TARGET_TIME_RATIO, verdict)
 from agwo_planner.bench.speed import plot_speed, run_speed_benchmark, speed_rows
 from agwo_planner.optim.benchmarks import get_function, parse_function_names
 from agwo_planner.optim.registry import make_optimizer, REGISTRY
@@ -55,8 +55,8 @@ A_FUNCTIONS = ('F1', 'F9', 'F17', 'F19')
 DEFAULT_FUNCTIONS = 'F1-F11,F14-F19'
 #: AGWO's two ingredients one at a time (eq. 21 schedule; adaptive weights), for Table 5.
 ABLATION = 'agwo1,agwo2'
-#: Table 5's algorithms plus the route-seeded planner (the new default of issue 10).
-PLAN_ALGORITHMS = DEFAULT_ALGORITHMS + ('agwo3+route',)
+#: Table 5's algorithms plus the new default planner (route-seeded, issue 10).
+PLAN_ALGORITHMS = DEFAULT_ALGORITHMS + (f'{NEW_DEFAULT.algorithm}+{NEW_DEFAULT.seeding}',)
 
 
 # ---------------------------------------------------------------------------------------
@@ -289,6 +289,9 @@ def draw_figures(docs, fig_dir):
     figures['plan'] = [p.relative_to(fig_dir.parent) for p in paths]
     figures['speed'] = [p.relative_to(fig_dir.parent) for p in plot_speed(docs['speed'],
                                                                           fig_dir)]
+    if 'suite' in docs:
+        path = plot_suite_maps(docs['suite'], fig_dir / 'suite_maps.png')
+        figures['suite'] = [path.relative_to(fig_dir.parent)]
     return figures
 
 
@@ -885,7 +888,7 @@ def _target_lines(targets):
     return [f"- {t['target']}: {t['value']} ({mark[t['met']]})" for t in targets]
 
 
-def suite_section(docs):
+def suite_section(docs, figures):
     """
     Return the markdown of the map-suite section (issue 10: old vs new default).
 
@@ -893,6 +896,8 @@ def suite_section(docs):
     ----------
     docs : dict
         The JSON documents (``suite`` and ``plan``).
+    figures : dict
+        Output of :func:`draw_figures` (its ``suite`` figure is linked).
 
     Returns
     -------
@@ -933,8 +938,8 @@ def suite_section(docs):
         '6 m, 0.5 m search margin, fitness = path length in metres) and elevation maps (10 x '
         '10 km, 50 m nodes, Gaussian threat peaks with their cones, a 1500 m ceiling below the '
         'summits; paper settings).  **Old default**: AGWO_3 (corrected), no seeding (the '
-        "paper's method); **new default**: the route-seeded planner (route stage, corridor "
-        'seeds, polish); peers unseeded from the shared initial population.  '
+        f"paper's method); **new default**: `PlannerConfig()`, {s['labels'][new]} (route "
+        'stage, corridor seeds, polish); peers unseeded from the shared initial population.  '
         f"{s['runs']} runs per map and entry (reduced from the {plan_runs} of Table 5 to keep "
         f"`make results` short), {s['pop_size']} x {s['max_iter']} = {s['budget_nfev']} "
         'evaluations per plan.  Grid route = length of the best corridor of the route stage on '
@@ -966,6 +971,7 @@ def suite_section(docs):
               'answered "no route" (maps without a solution).', '',
               _md_table(*tables['overview']), '', '### Old against new default', '',
               _md_table(*tables['defaults']), '']
+    lines += [f'![{p.stem}]({p.as_posix()})' for p in figures.get('suite', [])]
     return lines
 
 
@@ -1083,7 +1089,7 @@ def write_report(docs, figures, published, out_dir):
                   abl, '']
     for p in figures.get('plan', []):
         lines.append(f'![{p.stem}]({p.as_posix()})')
-    lines += [''] + suite_section(docs)
+    lines += [''] + suite_section(docs, figures)
     lines += ['', '## Speed', '', speed_tables(docs), '']
     for p in figures.get('speed', []):
         lines.append(f'![{p.stem}]({p.as_posix()})')

@@ -210,7 +210,8 @@ def test_suite_runner_records_every_field(small_suite):
                     'no_route_time_s', 'runtime_median_s', 'codes', 'all_verified'):
             assert key in rec
         assert rec['runs'] == 2 and rec['all_verified']
-    new = small_suite.record('occ_closed_wall', 'agwo3', 'corrected', 'route')
+    new = small_suite.record('occ_closed_wall', NEW_DEFAULT.algorithm, NEW_DEFAULT.preset,
+                             NEW_DEFAULT.seeding)
     assert new['verified'] == 0 and new['no_route'] == 2 and new['no_route_time_s'] < 5.0
     old = small_suite.record('occ_closed_wall', 'agwo3', 'corrected', 'none')
     assert old['verified'] == 0 and old['no_route'] == 0
@@ -240,3 +241,13 @@ def test_cli_suite_bad_input_exits_2(argv, needle, capsys):
     assert main(['bench', 'plan', '--no-progress', '--workers', '1'] + argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0]
+
+
+def test_entries_carry_their_seeding():
+    from agwo_planner.bench.planning import parse_entries, suite_entries
+
+    keys = [e.key for e in parse_entries('agwo3,agwo3+route,pso+route', 'both')]
+    assert keys == ['agwo3/corrected', 'agwo3/paper', 'agwo3/corrected+route', 'pso/-+route']
+    assert [e.key for e in suite_entries('de,agwo3')] == [OLD_DEFAULT.key, NEW_DEFAULT.key,
+                                                          'de/-']
+    assert NEW_DEFAULT.seeding == 'route' and OLD_DEFAULT.seeding == 'none'

@@ -44,7 +44,7 @@ def test_report_has_every_section_and_its_figures(generated):
                    '#### Vectorized against scalar', 'load averages', 'CMA-ES', 'DE',
                    'AGWO_3 corrected vs paper preset', 'Paper-budget plan time',
                    '## Map suite: old vs new default planner', '### Targets',
-                   '`occ_closed_wall`', 'AGWO_3 (corrected) route-seeded'):
+                   '`occ_closed_wall`', 'route-seeded'):
         assert needle in text, needle
     assert '5.3545 (4.3607)' in text                 # published GWO F14, next to ours
     assert '| **F9** | published | 2.7839 (5.6442)' in text

@@ -963,9 +963,11 @@ def plot_plan_figures(result, outdir, prefix='plan'):
 # ---------------------------------------------------------------------------------------
 #: The peers of the map suite (unseeded, from the shared initial population).
 SUITE_PEERS = ('pso', 'gwo', 'de', 'cmaes')
-#: Old default (the paper's unseeded AGWO_3) and new default (route-seeded) of the planner.
+#: Old default (the paper's unseeded AGWO_3, corrected) and new default of the planner: the
+#: algorithm, preset and seeding of ``PlannerConfig()`` (route-seeded since issue 10).
 OLD_DEFAULT = Entry('agwo3', 'corrected', 'none')
-NEW_DEFAULT = Entry('agwo3', 'corrected', 'route')
+NEW_DEFAULT = Entry(PlannerConfig.algorithm, PlannerConfig.preset,
+                    getattr(PlannerConfig, 'seeding', 'none'))
 #: Targets of issue 10, printed (not asserted).
 TARGET_LENGTH_RATIO = 1.1
 TARGET_NO_ROUTE_S = 0.05
@@ -1276,3 +1278,69 @@ def format_suite_table(result):
     return '\n\n'.join([caption, _text_table(*tables['overview']),
                         'old default (seeding none) vs new default (route-seeded):',
                         _text_table(*tables['defaults']), 'targets:\n' + targets])
+
+
+def plot_suite_maps(data, filename, columns=6):
+    """
+    Draw every map of a suite result in top view with its grid route and the best paths.
+
+    Parameters
+    ----------
+    data : dict
+        JSON dict of :func:`run_map_suite`.
+    filename : str or pathlib.Path
+        Output PNG.
+    columns : int
+        Panels per row.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+
+    """
+    from agwo_planner.bench.maps import get_map, grid_route
+    from agwo_planner.planning import plots  # noqa: F401  (selects the Agg backend)
+    import matplotlib.pyplot as plt
+
+    s = data['settings']
+    recs = {(r['scenario'], r['key']): r for r in data['records']}
+    names = s['scenarios']
+    rows = int(math.ceil(len(names) / columns))
+    fig, axes = plt.subplots(rows, columns, figsize=(3.0 * columns, 3.0 * rows), squeeze=False)
+    for ax in axes.ravel()[len(names):]:
+        ax.axis('off')
+    for ax, name in zip(axes.ravel(), names):
+        m = get_map(name, s['map_seed'])
+        t = m.env.terrain
+        xmin, xmax, ymin, ymax = t.extent
+        ax.imshow(t.heights, origin='lower', extent=(xmin, xmax, ymin, ymax), cmap='terrain')
+        route = grid_route(m)
+        if route.ok:
+            ax.plot(route.routes[0][:, 0], route.routes[0][:, 1], 'k--', lw=1.0,
+                    label='grid route')
+        for key, style, text in ((s['old_default'], 'r-', 'old default'),
+                                 (s['new_default'], 'b-', 'new default')):
+            knots = recs[(name, key)].get('best_knots')
+            if knots is not None:
+                path = sample_spline(np.asarray(knots), 0.5 * t.cell_size)
+                ax.plot(path[:, 0], path[:, 1], style, lw=1.2, label=text)
+        ax.plot(*m.start[:2], 'go', ms=5)
+        ax.plot(*m.goal[:2], 'm*', ms=8)
+        ax.set_title(f'{name} (d{m.difficulty})', fontsize=8)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    handles, labels = axes.ravel()[0].get_legend_handles_labels()
+    for ax in axes.ravel():
+        h, lab = ax.get_legend_handles_labels()
+        if len(h) > len(handles):
+            handles, labels = h, lab
+    fig.legend(handles, labels, loc='lower right', fontsize=9)
+    fig.suptitle('Map suite: grid route (dashed) and the best verified path of the old '
+                 '(red) and new (blue) default', fontsize=11)
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    out = Path(filename)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+    return out
