@@ -125,8 +125,11 @@ def test_search_bounds_are_the_planners(monkeypatch):
 
     monkeypatch.setattr(planner_module, 'make_optimizer', spy)
     sc = load_scenario(packaged_scenario_path('paper'))
-    for config in (PlannerConfig(ceiling_m=3500.0, max_iter=2, seed=0, repair_rounds=0),
-                   PlannerConfig(max_iter=2, seed=0, repair_rounds=0, n_waypoints=3)):
+    # the bench draws a shared initial population only for unseeded plans
+    for config in (PlannerConfig(ceiling_m=3500.0, max_iter=2, seed=0, repair_rounds=0,
+                                 seeding='none'),
+                   PlannerConfig(max_iter=2, seed=0, repair_rounds=0, n_waypoints=3,
+                                 seeding='none')):
         planner_module.plan(sc.environment, sc.start, sc.goal, config)
         np.testing.assert_array_equal(seen[-1], search_bounds(sc.environment, sc.start,
                                                               sc.goal, config))
