@@ -37,7 +37,7 @@ from typing import Optional
 from agwo_planner.env.model import Environment, GaussianPeak
 from agwo_planner.env.occupancy import occupancy_environment, UNKNOWN
 from agwo_planner.env.synthetic import synthetic_dem
-from agwo_planner.planning.cost import dilated_terrain, FUEL, PathCost, THREAT
+from agwo_planner.planning.cost import dilated_terrain, FUEL, guard_radius, PathCost, THREAT
 from agwo_planner.planning.encoding import sample_spline
 from agwo_planner.planning.planner import PlannerConfig
 from agwo_planner.planning.route import find_routes
@@ -614,7 +614,7 @@ def plan_top(bench_map, config=None):
 
 def grid_route(bench_map, n_routes=1):
     """
-    Return the route stage's answer on ``bench_map`` with the map's settings.
+    Return the route stage's answer on ``bench_map`` as the planner asks for it.
 
     Parameters
     ----------
@@ -631,9 +631,13 @@ def grid_route(bench_map, n_routes=1):
 
     """
     c = bench_map.config()
+    # the call of agwo_planner.planning.planner.plan with route seeding
     return find_routes(bench_map.env, bench_map.start, bench_map.goal,
                        top_m=plan_top(bench_map, c), d_t_min=c.d_t_min, d_t_max=c.d_t_max,
-                       margin_m=c.search_margin_m, weights=c.weights, n_routes=n_routes)
+                       margin_m=c.search_margin_m, weights=c.weights, n_routes=n_routes,
+                       max_cells=c.route_cells,
+                       buffer_m=guard_radius(bench_map.start, bench_map.goal,
+                                             c.search_samples))
 
 
 def knot_encoding(bench_map, n_waypoints):

@@ -1194,6 +1194,15 @@ def _cell(rec):
     return text
 
 
+def _failures(rec):
+    """Return the failure codes of a record's runs as ``CODE xk`` (NO_ROUTE where expected)."""
+    counts = {}
+    for code in rec['codes']:
+        if code != 'OK' and not (code == 'NO_ROUTE' and not rec['solvable']):
+            counts[code] = counts.get(code, 0) + 1
+    return ', '.join(f'{k} x{v}' for k, v in counts.items()) or '-'
+
+
 def suite_rows(data):
     """
     Return the map-suite tables as ``{name: (header, rows)}`` of strings.
@@ -1201,7 +1210,7 @@ def suite_rows(data):
     ``overview``: per map, its difficulty, grid route and best known, and per entry
     ``verified/runs`` and median / best known (``NR k``: k runs answered no route).
     ``defaults``: the old and the new default side by side (verified, median / best known,
-    median length / grid route, median plan time, no-route time).
+    median length / grid route, median plan time, no-route time, failure codes).
 
     Parameters
     ----------
@@ -1226,7 +1235,7 @@ def suite_rows(data):
                     + [_cell(recs[(name, k)]) for k in s['entries']])
     dhead = ['Map', 'Verified old/new', 'Median/best known old', 'new',
              'Length/grid route old', 'new', 'Plan time old (s)', 'new (s)',
-             'No route new (ms)']
+             'No route new (ms)', 'Failures new']
     drows = []
     for name in s['scenarios']:
         o, n = recs[(name, s['old_default'])], recs[(name, s['new_default'])]
@@ -1236,7 +1245,7 @@ def suite_rows(data):
                       _fmt(n['length_over_grid_route'], 3),
                       _fmt(o['runtime_median_s'], 3), _fmt(n['runtime_median_s'], 3),
                       '-' if n['no_route_time_s'] is None
-                      else f"{1e3 * n['no_route_time_s']:.1f}"])
+                      else f"{1e3 * n['no_route_time_s']:.1f}", _failures(n)])
     return {'overview': (head, rows), 'defaults': (dhead, drows)}
 
 
