@@ -30,7 +30,8 @@ from agwo_planner.bench.functions import format_value, plot_convergence, run_fun
 from agwo_planner.bench.maps import load_best_known
 from agwo_planner.bench.planning import (cached_scenario, DEFAULT_ALGORITHMS, NEW_DEFAULT,
                                          OLD_DEFAULT, plot_plan_figures, plot_suite_maps,
-                                         rank_sum_test, resolve_scenario, run_map_suite,
+                                         rank_sum_test, refresh_best_known,
+                                         resolve_scenario, run_map_suite,
                                          run_plan_benchmark, suite_rows, table_rows,
                                          TARGET_BEST_KNOWN_RATIO, TARGET_TIME_RATIO, verdict)
 from agwo_planner.bench.speed import plot_speed, run_speed_benchmark, speed_rows
@@ -907,9 +908,9 @@ def suite_section(docs, figures):
     """
     if 'suite' not in docs:
         return []
-    data = docs['suite']
-    s = data['settings']
     best_known = load_best_known()
+    data = refresh_best_known(docs['suite'], best_known)
+    s = data['settings']
     plan_runs = docs['plan']['settings']['runs']
     recs = {(r['scenario'], r['key']): r for r in data['records']}
     new, old = s['new_default'], s['old_default']

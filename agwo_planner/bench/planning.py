@@ -216,12 +216,14 @@ def base_config(scenario, pop_size=30, max_iter=500, **overrides):
     -------
     PlannerConfig
         The scenario's weights, distances, limits and encoding; no time or evaluation
-        budget (the budget is ``pop_size * max_iter``), no seed.
+        budget (the budget is ``pop_size * max_iter``), no seed; unseeded (the optimizer
+        alone, as the paper plans) unless ``overrides`` set ``seeding``.
 
     """
     options = {k: v for k, v in scenario.planner_options.items() if k not in _DROPPED_OPTIONS}
     options.update(pop_size=pop_size, max_iter=max_iter, **overrides)
-    return PlannerConfig.from_dict(options)
+    config = PlannerConfig.from_dict(options)
+    return config if 'seeding' in overrides else with_seeding(config, 'none')
 
 
 def search_encoding(env, start, goal, config):
@@ -1120,6 +1122,37 @@ def run_map_suite(maps='maps', peers=SUITE_PEERS, *, runs=5, pop_size=30, max_it
     out = PlanBenchmarkResult(records, all_runs, settings, runtime, machine)
     out.settings['targets'] = suite_targets(out.to_dict())
     return out
+
+
+def refresh_best_known(data, best_known):
+    """
+    Set the best-known values of a map-suite result from ``best_known`` (in place).
+
+    Updates every map's ``best_known``, every record's ``best_known`` and
+    ``median_over_best_known`` and the targets, so that a report made later uses the
+    newest ``best_known.json``.
+
+    Parameters
+    ----------
+    data : dict
+        JSON dict of :func:`run_map_suite`.
+    best_known : dict
+        A best-known document (``maps``: name -> record with ``fitness``).
+
+    Returns
+    -------
+    dict
+        ``data``.
+
+    """
+    known = best_known['maps']
+    for name, f in data['settings']['maps'].items():
+        f['best_known'] = (known.get(name) or {}).get('fitness')
+    for rec in data['records']:
+        rec['best_known'] = data['settings']['maps'][rec['scenario']]['best_known']
+        rec['median_over_best_known'] = _ratio(rec['median'], rec['best_known'])
+    data['settings']['targets'] = suite_targets(data)
+    return data
 
 
 def suite_targets(data):
