@@ -55,6 +55,11 @@ NOTE = ('Best verified fitness found per map by long DE and CMA-ES runs with res
         'planner result below one is a new best.')
 
 
+#: Search terrains: both lie above the highest corner of every cell (what the check tests).
+TERRAINS = {'widened': 'nodes widened to the highest of their 3 x 3 neighbours',
+            'cells': 'each cell at its highest corner, on a grid of half the cell size'}
+
+
 def parse_args(argv=None):
     """Return the parsed command line."""
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
@@ -73,6 +78,11 @@ def parse_args(argv=None):
                         help='seed of the generated maps (default %(default)s)')
     parser.add_argument('--workers', type=int, default=2)
     parser.add_argument('--out', default=str(OUT))
+    parser.add_argument('--terrain', choices=tuple(TERRAINS), default='widened',
+                        help='conservative search terrain (default %(default)s)')
+    parser.add_argument('--update', action='store_true',
+                        help='merge into an existing --out: keep the better value per map '
+                             '(and the runs of both)')
     return parser.parse_args(argv)
 
 
@@ -146,7 +156,8 @@ def _de_run(cost, init, budget, seed, archive):
     return state['nfev']
 
 
-def best_known(name, map_seed, budget, restarts, waypoints, seed, args_samples=128):
+def best_known(name, map_seed, budget, restarts, waypoints, seed, args_samples=128,
+               terrain='widened'):
     """
     Return the best verified path found on one map, and the record of every run.
 
@@ -166,6 +177,8 @@ def best_known(name, map_seed, budget, restarts, waypoints, seed, args_samples=1
         Base seed.
     args_samples : int
         Samples per path of the search cost (the reported fitness uses the map's own).
+    terrain : str
+        A key of :data:`TERRAINS`.
 
     Returns
     -------
@@ -180,7 +193,7 @@ def best_known(name, map_seed, budget, restarts, waypoints, seed, args_samples=1
     best, runs = None, []
     base = np.random.SeedSequence([seed, zlib.crc32(name.encode())])
     for n_w in waypoints:
-        cost = knot_cost(m, n_w, n_samples=args_samples, widen=True)
+        cost = knot_cost(m, n_w, n_samples=args_samples, widen=terrain)
         enc = cost.encoding
         lo, hi = enc.bounds[:, 0], enc.bounds[:, 1]
         seeds = [enc.encode(r) for r in route.routes]
@@ -207,10 +220,27 @@ def best_known(name, map_seed, budget, restarts, waypoints, seed, args_samples=1
                          'fitness': None if rec is None else rec['fitness']})
             if rec is not None and (best is None or rec['fitness'] < best['fitness']):
                 best = {**rec, 'knots': knots.tolist(), 'method': method, 'waypoints': n_w,
-                        'seed': rng_seed, 'nfev': nfev}
+                        'seed': rng_seed, 'nfev': nfev, 'search_terrain': terrain}
     return {'name': name, 'best': best, 'runs': runs,
             'grid_route_m': route.lengths[0] if route.ok else None,
             'runtime_s': time.perf_counter() - t0}
+
+
+def _merged(old, new):
+    """Return ``old`` updated with the better value per map of ``new`` (runs of both kept)."""
+    maps = dict(old['maps'])
+    for name, rec in new['maps'].items():
+        before = maps.get(name)
+        runs = (before or {}).get('runs', []) + rec['runs']
+        if before is None or rec['fitness'] < before['fitness']:
+            maps[name] = {**rec, 'runs': runs}
+        else:
+            maps[name] = {**before, 'runs': runs}
+    passes = old.get('passes', [{'generated': old['generated'], 'settings': old['settings']}])
+    return {**old, 'maps': maps, 'unsolved': [n for n in old.get('unsolved', []) + new['unsolved']
+                                              if n not in maps],
+            'passes': passes + [{'generated': new['generated'], 'settings': new['settings']}],
+            'wall_s': old.get('wall_s', 0.0) + new['wall_s']}
 
 
 def main(argv=None):
@@ -223,11 +253,11 @@ def main(argv=None):
         print(f'best_known_maps: error: {exc}', file=sys.stderr)
         return 2
     started = datetime.datetime.now().astimezone().isoformat(timespec='seconds')
-    t0 = time.process_time()
     results = {}
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         futures = {pool.submit(best_known, n, args.map_seed, args.budget, args.cma_restarts,
-                               waypoints, args.seed, args.samples): n for n in names}
+                               waypoints, args.seed, args.samples, args.terrain): n
+                   for n in names}
         for fut in as_completed(futures):
             res = fut.result()
             results[res['name']] = res
@@ -242,17 +272,18 @@ def main(argv=None):
         maps[n] = {**res['best'], 'grid_route_m': res['grid_route_m'],
                    'map_seed': args.map_seed, 'runtime_s': res['runtime_s'],
                    'runs': res['runs']}
-    doc = {'note': NOTE, 'generated': started, 'machine': machine_info(),
-           'settings': {'budget_per_run': args.budget, 'cma_restarts': args.cma_restarts,
-                        'waypoints': waypoints, 'seed': args.seed, 'map_seed': args.map_seed,
-                        'encoding': 'free3d', 'workers': args.workers,
-                        'search_samples': args.samples,
-                        'search_terrain': 'nodes widened to the highest of their 3 x 3 '
-                                          'neighbours (so the search cannot clip wall '
-                                          'corners); fitness and verification on the map'},
-           'unsolved': [n for n in names if n not in maps], 'maps': maps}
-    doc['cpu_s_parent'] = time.process_time() - t0
-    doc['wall_s'] = sum(r['runtime_s'] for r in results.values())
+    settings = {'budget_per_run': args.budget, 'cma_restarts': args.cma_restarts,
+                'waypoints': waypoints, 'seed': args.seed, 'map_seed': args.map_seed,
+                'encoding': 'free3d', 'workers': args.workers, 'search_samples': args.samples,
+                'search_terrain': TERRAINS[args.terrain],
+                'fitness': 'fuel + threat at the map search samples, verified on the map'}
+    for rec in maps.values():
+        rec['settings'] = settings
+    doc = {'note': NOTE, 'generated': started, 'machine': machine_info(), 'settings': settings,
+           'unsolved': [n for n in names if n not in maps], 'maps': maps,
+           'wall_s': sum(r['runtime_s'] for r in results.values())}
+    if args.update and Path(args.out).is_file():
+        doc = _merged(json.loads(Path(args.out).read_text(encoding='utf-8')), doc)
     with open(args.out, 'w', encoding='utf-8') as fh:
         json.dump(json_safe(doc), fh, indent=1)
         fh.write('\n')

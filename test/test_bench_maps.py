@@ -171,8 +171,8 @@ def test_best_known_paths_reverify_with_their_stored_fitness(name):
     c = m.config()
     straight_km = float(np.linalg.norm(m.goal - m.start)) / 1000.0
     assert rec['fitness'] >= c.fuel_weight * c.fuel_per_km * straight_km - 1e-9
-    if m.kind != 'scenario' and rec.get('grid_route_m'):
-        assert rec['fitness'] <= 1.2 * rec['grid_route_m']  # fuel_per_km 1000: metres
+    if m.kind == 'occupancy':                      # fuel_per_km 1000: fitness in metres
+        assert rec['fitness'] <= 1.2 * rec['grid_route_m']
 
 
 def test_paper_best_known_is_at_most_the_known_value():

@@ -677,10 +677,11 @@ def knot_cost(bench_map, n_waypoints, search_margin_m=None, n_samples=None, wide
         Search clearance margin (default the map's ``search_margin_m``).
     n_samples : int, optional
         Samples per path (default the map's ``search_samples``).
-    widen : bool
-        Search over the terrain whose nodes hold the highest of their 3 x 3 neighbours:
-        its bilinear surface is above every cell's highest corner, the surface the dense
-        verification checks, so the search cannot clip the corners of walls.
+    widen : bool or str
+        False: the map's terrain.  True or ``'widened'``: nodes hold the highest of their
+        3 x 3 neighbours.  ``'cells'``: :func:`cell_max_terrain`.  The bilinear surface of
+        both lies above every cell's highest corner, the surface the dense verification
+        checks, so the search cannot clip the corners of walls.
 
     Returns
     -------
@@ -692,12 +693,46 @@ def knot_cost(bench_map, n_waypoints, search_margin_m=None, n_samples=None, wide
     margin = c.search_margin_m if search_margin_m is None else float(search_margin_m)
     samples = c.search_samples if n_samples is None else int(n_samples)
     env = bench_map.env
-    if widen:
+    if widen == 'cells':
+        env = dataclasses.replace(env, terrain=cell_max_terrain(env.terrain))
+    elif widen:
         env = dataclasses.replace(env, terrain=dilated_terrain(env.terrain,
                                                                env.terrain.cell_size))
     return PathCost(env, knot_encoding(bench_map, n_waypoints), c.weights,
                     c.d_t_min, c.d_t_max, n_samples=samples,
                     search_margin_m=margin, limits=c.limits)
+
+
+def cell_max_terrain(grid):
+    """
+    Return a grid of half the spacing whose bilinear surface bounds every cell's maximum.
+
+    Fine node ``(a, b)`` sits at coarse position ``(a / 2, b / 2)`` and holds the highest
+    corner of every coarse cell it touches (a cell centre: its cell; an edge or a node:
+    the two or four cells around it).  Inside a coarse cell every fine node around a point
+    holds at least that cell's highest corner, so the bilinear height does too; the excess
+    reaches half a cell into the neighbours, half of what a 3 x 3 widening costs.
+
+    Parameters
+    ----------
+    grid : Grid
+        Terrain.
+
+    Returns
+    -------
+    Grid
+        Shape ``(2 ny - 1, 2 nx - 1)``, spacing ``dx / 2``, ``dy / 2``, same origin.
+
+    """
+    h = grid.heights
+    cells = np.maximum(np.maximum(h[:-1, :-1], h[1:, :-1]), np.maximum(h[:-1, 1:], h[1:, 1:]))
+    padded = np.pad(cells, 1, constant_values=-np.inf)
+    a = np.arange(2 * h.shape[0] - 1)
+    b = np.arange(2 * h.shape[1] - 1)
+    rows = ((a - 1) // 2 + 1, a // 2 + 1)
+    cols = ((b - 1) // 2 + 1, b // 2 + 1)
+    fine = np.maximum.reduce([padded[np.ix_(r, c)] for r in rows for c in cols])
+    return type(grid)(fine, grid.x0, grid.y0, 0.5 * grid.dx, 0.5 * grid.dy)
 
 
 def evaluate_knots(bench_map, knots):
