@@ -80,6 +80,9 @@ def parse_args(argv=None):
     parser.add_argument('--suite-maps', default='maps',
                         help="maps of the suite: 'maps' (all generated) or names")
     parser.add_argument('--no-suite', action='store_true', help='skip the map suite')
+    parser.add_argument('--suite-only', action='store_true',
+                        help='keep <out>/data of the other sections; run the map suite and '
+                             'the new default on the Table 5 scenarios, then the report')
     parser.add_argument('--speed-quick', action='store_true',
                         help='the quick speed benchmark (smoke tests)')
     parser.add_argument('--workers', type=int, default=None)
@@ -228,6 +231,71 @@ def run_benchmarks(args, data_dir):
     for key, doc in docs.items():
         with open(data_dir / f'{key}.json', 'w', encoding='utf-8') as fh:
             json.dump(json_safe(doc), fh, separators=(',', ':'))
+            fh.write('\n')
+    return json.loads(json.dumps(json_safe(docs)))
+
+
+def update_suite(args, data_dir):
+    """
+    Run only the map suite and the new default's Table 5 runs; keep the other sections.
+
+    The new default's records replace any earlier ones in ``plan.json``; they are
+    comparable with the kept records because a run's seeds depend only on the base seed,
+    the scenario and the run index.  ``meta`` records which sections were updated when.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Options of the command line.
+    data_dir : pathlib.Path
+        Folder of the JSON files (all of :func:`load_benchmarks` must exist).
+
+    Returns
+    -------
+    dict
+        The JSON documents.
+
+    """
+    docs = load_benchmarks(data_dir)
+    plan = docs['plan']
+    s = plan['settings']
+    progress = not args.no_progress
+    workers = args.workers or os.cpu_count() or 1
+    meta = docs['meta']
+    meta.setdefault('updates', [])
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        t0 = time.perf_counter()
+        new = run_plan_benchmark(s['scenarios'], [PLAN_ALGORITHMS[-1]], runs=s['runs'],
+                                 preset='corrected', pop_size=s['pop_size'],
+                                 max_iter=s['max_iter'], seed=s['seed'], executor=pool,
+                                 progress=progress)
+        doc = _round_plan_curves(new.to_dict())
+        plan['records'] = [r for r in plan['records'] if r['key'] != NEW_DEFAULT.key]
+        plan['records'] += doc['records']
+        plan['runs'] = [r for r in plan['runs'] if r.get('seeding', 'none') == 'none']
+        plan['runs'] += doc['runs']
+        s['entries'] = [e for e in s['entries'] if e != NEW_DEFAULT.key] + [NEW_DEFAULT.key]
+        meta['sections']['plan_new_default'] = {
+            'runtime_s': time.perf_counter() - t0,
+            'load_start': new.machine['start']['loadavg_1_5_15'],
+            'load_end': new.machine['end_loadavg_1_5_15']}
+        t0 = time.perf_counter()
+        res = run_map_suite(args.suite_maps, runs=args.suite_runs, max_iter=args.plan_iters,
+                            seed=args.seed, executor=pool, progress=progress)
+        suite = res.to_dict()
+        for run in suite['runs']:
+            run.pop('knots', None)
+        docs['suite'] = suite
+        meta['sections']['suite'] = {'runtime_s': time.perf_counter() - t0,
+                                     'load_start': res.machine['start']['loadavg_1_5_15'],
+                                     'load_end': res.machine['end_loadavg_1_5_15']}
+    meta['updates'].append({
+        'at': datetime.datetime.now().astimezone().isoformat(timespec='seconds'),
+        'sections': ['plan_new_default', 'suite'], 'argv': sys.argv[1:]})
+    meta['benchmarks_runtime_s'] = sum(v['runtime_s'] for v in meta['sections'].values())
+    for key in ('plan', 'suite', 'meta'):
+        with open(data_dir / f'{key}.json', 'w', encoding='utf-8') as fh:
+            json.dump(json_safe(docs[key]), fh, separators=(',', ':'))
             fh.write('\n')
     return json.loads(json.dumps(json_safe(docs)))
 
@@ -1013,7 +1081,10 @@ def write_report(docs, figures, published, out_dir):
         f"Generated {meta['started']} on {m['cpu']} ({m['cpu_count']} cores), Python "
         f"{m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, numba {m['numba']}.  The "
         f"benchmarks took {meta['benchmarks_runtime_s'] / 60:.1f} min ("
-        + ', '.join(f"{k} {v['runtime_s']:.0f} s" for k, v in sections.items()) + ').',
+        + ', '.join(f"{k} {v['runtime_s']:.0f} s" for k, v in sections.items()) + ').'
+        + ''.join(f"  Updated {u['at']}: {', '.join(u['sections'])} re-run with "
+                  '`--suite-only` (the other sections are from the generation above, with '
+                  'the same seeds).' for u in meta.get('updates', [])),
         '',
         'The machine is shared (other engineers run tests on it): load averages (1, 5, 15 min) '
         f'at the start and end of each section were {loads}.  A load above 2 on these 2 cores '
@@ -1124,6 +1195,8 @@ def main(argv=None):
     try:
         if args.reuse:
             docs = load_benchmarks(data_dir)
+        elif args.suite_only:
+            docs = update_suite(args, data_dir)
         else:
             for spec in args.scenarios.split(','):
                 cached_scenario(resolve_scenario(spec))     # fail fast (e.g. a missing DEM)

@@ -7,6 +7,7 @@ import importlib.util
 import json
 from pathlib import Path
 import re
+import shutil
 
 import pytest
 import yaml
@@ -64,6 +65,24 @@ def test_reuse_regenerates_the_same_report(generated):
     assert module.main(['--out', str(out), '--reuse']) == 0
     assert (out / 'RESULTS.md').read_text() == before
     assert (out / 'figures' / 'plan_paper_top.png').is_file()
+
+
+def test_suite_only_reruns_the_suite_and_keeps_the_rest(generated, tmp_path):
+    module, out = generated
+    copy_dir = tmp_path / 'results'
+    shutil.copytree(out, copy_dir)
+    before = json.loads((copy_dir / 'data' / 'functions_paper.json').read_text())
+    assert module.main(['--out', str(copy_dir), '--suite-only', '--suite-maps', 'occ_open',
+                        '--suite-runs', '1', '--plan-iters', '20', '--workers', '2',
+                        '--no-progress']) == 0
+    text = (copy_dir / 'RESULTS.md').read_text()
+    assert 'Updated ' in text and '`--suite-only`' in text and '`occ_open`' in text
+    assert '`occ_closed_wall`' not in text
+    after = json.loads((copy_dir / 'data' / 'functions_paper.json').read_text())
+    assert after == before
+    plan = json.loads((copy_dir / 'data' / 'plan.json').read_text())
+    keys = [r['key'] for r in plan['records'] if r['scenario'] == 'paper']
+    assert keys.count(module.NEW_DEFAULT.key) == 1 and 'agwo3/corrected' in keys
 
 
 def test_findings_follow_the_numbers(generated):
