@@ -206,16 +206,7 @@ def run_benchmarks(args, data_dir):
             'load_start': ablation.machine['start']['loadavg_1_5_15'],
             'load_end': ablation.machine['end_loadavg_1_5_15']}
         if not args.no_suite:
-            t0 = time.perf_counter()
-            res = run_map_suite(args.suite_maps, runs=args.suite_runs, max_iter=args.plan_iters,
-                                seed=args.seed, executor=pool, progress=progress)
-            doc = res.to_dict()
-            for run in doc['runs']:
-                run.pop('knots', None)
-            docs['suite'] = doc
-            meta['sections']['suite'] = {'runtime_s': time.perf_counter() - t0,
-                                         'load_start': res.machine['start']['loadavg_1_5_15'],
-                                         'load_end': res.machine['end_loadavg_1_5_15']}
+            _run_suite(args, pool, docs, meta)
     t0 = time.perf_counter()
     docs['speed'] = run_speed_benchmark(quick=args.speed_quick, progress=progress)
     meta['sections']['speed'] = {'runtime_s': time.perf_counter() - t0,
@@ -233,6 +224,20 @@ def run_benchmarks(args, data_dir):
             json.dump(json_safe(doc), fh, separators=(',', ':'))
             fh.write('\n')
     return json.loads(json.dumps(json_safe(docs)))
+
+
+def _run_suite(args, pool, docs, meta):
+    """Run the map suite into ``docs['suite']`` and time it in ``meta``."""
+    t0 = time.perf_counter()
+    res = run_map_suite(args.suite_maps, runs=args.suite_runs, max_iter=args.plan_iters,
+                        seed=args.seed, executor=pool, progress=not args.no_progress)
+    doc = res.to_dict()
+    for run in doc['runs']:
+        run.pop('knots', None)
+    docs['suite'] = doc
+    meta['sections']['suite'] = {'runtime_s': time.perf_counter() - t0,
+                                 'load_start': res.machine['start']['loadavg_1_5_15'],
+                                 'load_end': res.machine['end_loadavg_1_5_15']}
 
 
 def update_suite(args, data_dir):
@@ -279,16 +284,7 @@ def update_suite(args, data_dir):
             'runtime_s': time.perf_counter() - t0,
             'load_start': new.machine['start']['loadavg_1_5_15'],
             'load_end': new.machine['end_loadavg_1_5_15']}
-        t0 = time.perf_counter()
-        res = run_map_suite(args.suite_maps, runs=args.suite_runs, max_iter=args.plan_iters,
-                            seed=args.seed, executor=pool, progress=progress)
-        suite = res.to_dict()
-        for run in suite['runs']:
-            run.pop('knots', None)
-        docs['suite'] = suite
-        meta['sections']['suite'] = {'runtime_s': time.perf_counter() - t0,
-                                     'load_start': res.machine['start']['loadavg_1_5_15'],
-                                     'load_end': res.machine['end_loadavg_1_5_15']}
+        _run_suite(args, pool, docs, meta)
     meta['updates'].append({
         'at': datetime.datetime.now().astimezone().isoformat(timespec='seconds'),
         'sections': ['plan_new_default', 'suite'], 'argv': sys.argv[1:]})
