@@ -270,15 +270,17 @@ def update_suite(args, data_dir):
     meta.setdefault('updates', [])
     with ProcessPoolExecutor(max_workers=workers) as pool:
         t0 = time.perf_counter()
-        new = run_plan_benchmark(s['scenarios'], [PLAN_ALGORITHMS[-1]], runs=s['runs'],
-                                 preset='corrected', pop_size=s['pop_size'],
+        # old and new default together, so that their plan times share one machine load
+        new = run_plan_benchmark(s['scenarios'], ['agwo3', PLAN_ALGORITHMS[-1]],
+                                 runs=s['runs'], preset='corrected', pop_size=s['pop_size'],
                                  max_iter=s['max_iter'], seed=s['seed'], executor=pool,
                                  progress=progress)
         doc = _round_plan_curves(new.to_dict())
+        docs['plan_defaults'] = doc
         plan['records'] = [r for r in plan['records'] if r['key'] != NEW_DEFAULT.key]
-        plan['records'] += doc['records']
+        plan['records'] += [r for r in doc['records'] if r['key'] == NEW_DEFAULT.key]
         plan['runs'] = [r for r in plan['runs'] if r.get('seeding', 'none') == 'none']
-        plan['runs'] += doc['runs']
+        plan['runs'] += [r for r in doc['runs'] if r.get('seeding', 'none') != 'none']
         s['entries'] = [e for e in s['entries'] if e != NEW_DEFAULT.key] + [NEW_DEFAULT.key]
         meta['sections']['plan_new_default'] = {
             'runtime_s': time.perf_counter() - t0,
@@ -289,7 +291,7 @@ def update_suite(args, data_dir):
         'at': datetime.datetime.now().astimezone().isoformat(timespec='seconds'),
         'sections': ['plan_new_default', 'suite'], 'argv': sys.argv[1:]})
     meta['benchmarks_runtime_s'] = sum(v['runtime_s'] for v in meta['sections'].values())
-    for key in ('plan', 'suite', 'meta'):
+    for key in ('plan', 'plan_defaults', 'suite', 'meta'):
         with open(data_dir / f'{key}.json', 'w', encoding='utf-8') as fh:
             json.dump(json_safe(docs[key]), fh, separators=(',', ':'))
             fh.write('\n')
@@ -307,8 +309,9 @@ def load_benchmarks(data_dir):
         if not path.is_file():
             raise ValueError(f'--reuse: {path} is missing; run without --reuse first')
         docs[key] = json.loads(path.read_text(encoding='utf-8'))
-    if (data_dir / 'suite.json').is_file():               # optional (older data lack it)
-        docs['suite'] = json.loads((data_dir / 'suite.json').read_text(encoding='utf-8'))
+    for key in ('suite', 'plan_defaults'):                # optional (older data lack them)
+        if (data_dir / f'{key}.json').is_file():
+            docs[key] = json.loads((data_dir / f'{key}.json').read_text(encoding='utf-8'))
     return docs
 
 
@@ -982,7 +985,6 @@ def suite_section(docs, figures):
     unsolvable = [n for n in s['scenarios'] if not s['maps'][n]['grid_route_ok']]
     found_new = sum(recs[(n, new)]['verified'] > 0 for n in solvable)
     found_old = sum(recs[(n, old)]['verified'] > 0 for n in solvable)
-    settings = best_known.get('settings', {})
     map_rows = []
     for name in s['scenarios']:
         f = s['maps'][name]
@@ -1010,9 +1012,9 @@ def suite_section(docs, figures):
         'evaluations per plan.  Grid route = length of the best corridor of the route stage on '
         'the coarse grid (`agwo_planner/planning/route.py`).  Best known = '
         '`agwo_planner/data/best_known.json` (`scripts/best_known_maps.py`: CMA-ES with '
-        f"restarts and DE, {settings.get('budget_per_run', '?')} evaluations per run, "
-        f"waypoints {settings.get('waypoints', '?')}, free3d encoding, verified paths only); "
-        'these are upper bounds on the optimum, so a ratio below 1 is a new best.',
+        'restarts and DE over the free3d encoding, seeded from the route stage, verified '
+        'paths only; the budget, waypoints and seed of each value are in the file); these '
+        'are upper bounds on the optimum, so a ratio below 1 is a new best.',
         '',
         f'A verified path on {found_new}/{len(solvable)} maps with a grid route with the new '
         f'default, {found_old}/{len(solvable)} with the old one; on the {len(unsolvable)} maps '
@@ -1026,9 +1028,13 @@ def suite_section(docs, figures):
         '### Targets',
         '',
     ]
-    lines += _target_lines(s['targets'] + scenario_targets(docs['plan'], best_known))
-    lines += ['', '(Paper and Christmas: from the Table 5 run above, '
-              f'{plan_runs} runs.)', '', '### The maps', '',
+    defaults = docs.get('plan_defaults', docs['plan'])
+    lines += _target_lines(s['targets'] + scenario_targets(defaults, best_known))
+    lines += ['', f"(Paper and Christmas: {defaults['settings']['runs']} runs of "
+              + ('the Table 5 run above' if defaults is docs['plan'] else
+                 'the old and the new default together, after the Table 5 run (same seeds)')
+              + '; plan times of old and new are measured in the same run.)', '',
+              '### The maps', '',
               _md_table(['Map', 'Kind', 'Difficulty', 'Nodes', 'Solvable', 'Grid route (m)',
                          'Best known', 'What makes it hard'], map_rows), '',
               '### Every entry', '',
