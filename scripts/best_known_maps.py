@@ -78,6 +78,9 @@ def parse_args(argv=None):
                         help='seed of the generated maps (default %(default)s)')
     parser.add_argument('--workers', type=int, default=2)
     parser.add_argument('--out', default=str(OUT))
+    parser.add_argument('--merge', metavar='FILE', default=None,
+                        help='run nothing: merge the best-known FILE into --out (better value '
+                             'per map) and exit')
     parser.add_argument('--terrain', choices=tuple(TERRAINS), default='widened',
                         help='conservative search terrain (default %(default)s)')
     parser.add_argument('--update', action='store_true',
@@ -228,8 +231,9 @@ def best_known(name, map_seed, budget, restarts, waypoints, seed, args_samples=1
 
 def _merged(old, new):
     """Return ``old`` updated with the better value per map of ``new`` (runs of both kept)."""
-    maps = dict(old['maps'])
+    maps = {name: {'settings': old['settings'], **rec} for name, rec in old['maps'].items()}
     for name, rec in new['maps'].items():
+        rec = {'settings': new['settings'], **rec}
         before = maps.get(name)
         runs = (before or {}).get('runs', []) + rec['runs']
         if before is None or rec['fitness'] < before['fitness']:
@@ -246,6 +250,15 @@ def _merged(old, new):
 def main(argv=None):
     """Run the searches and write the JSON; return the exit code."""
     args = parse_args(argv)
+    if args.merge is not None:
+        try:
+            old = json.loads(Path(args.out).read_text(encoding='utf-8'))
+            new = json.loads(Path(args.merge).read_text(encoding='utf-8'))
+        except (OSError, ValueError) as exc:
+            print(f'best_known_maps: error: {exc}', file=sys.stderr)
+            return 2
+        _write(args.out, _merged(old, new))
+        return 0
     try:
         waypoints = [int(v) for v in args.waypoints.split(',') if v.strip()]
         names = [n for n in map_names(args.maps) if get_map(n, args.map_seed).solvable]
@@ -284,11 +297,15 @@ def main(argv=None):
            'wall_s': sum(r['runtime_s'] for r in results.values())}
     if args.update and Path(args.out).is_file():
         doc = _merged(json.loads(Path(args.out).read_text(encoding='utf-8')), doc)
-    with open(args.out, 'w', encoding='utf-8') as fh:
+    _write(args.out, doc)
+    return 0
+
+
+def _write(path, doc):
+    with open(path, 'w', encoding='utf-8') as fh:
         json.dump(json_safe(doc), fh, indent=1)
         fh.write('\n')
-    print(f'wrote {args.out}: {len(maps)} maps', file=sys.stderr)
-    return 0
+    print(f"wrote {path}: {len(doc['maps'])} maps", file=sys.stderr)
 
 
 if __name__ == '__main__':
