@@ -241,8 +241,9 @@ def _merged(old, new):
         else:
             maps[name] = {**before, 'runs': runs}
     passes = old.get('passes', [{'generated': old['generated'], 'settings': old['settings']}])
-    return {**old, 'maps': maps, 'unsolved': [n for n in old.get('unsolved', []) + new['unsolved']
-                                              if n not in maps],
+    unsolved = dict.fromkeys(n for n in old.get('unsolved', []) + new['unsolved']
+                             if n not in maps)
+    return {**old, 'maps': maps, 'unsolved': list(unsolved),
             'passes': passes + [{'generated': new['generated'], 'settings': new['settings']}],
             'wall_s': old.get('wall_s', 0.0) + new['wall_s']}
 
