@@ -219,6 +219,8 @@ def run_benchmarks(args, data_dir):
     meta['finished'] = datetime.datetime.now().astimezone().isoformat(timespec='seconds')
     docs['meta'] = meta
     data_dir.mkdir(parents=True, exist_ok=True)
+    # a --suite-only update's separate old/new run is superseded by this Table 5 run
+    (data_dir / 'plan_defaults.json').unlink(missing_ok=True)
     for key, doc in docs.items():
         with open(data_dir / f'{key}.json', 'w', encoding='utf-8') as fh:
             json.dump(json_safe(doc), fh, separators=(',', ':'))
