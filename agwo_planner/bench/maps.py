@@ -203,7 +203,7 @@ def _occupancy_map(name, difficulty, description, canvas, start_xy, goal_xy, see
     z = OCCUPANCY_ALTITUDE_M
     start = np.array([start_xy[0], start_xy[1], z])
     goal = np.array([goal_xy[0], goal_xy[1], z])
-    options = {**OCCUPANCY_OPTIONS, 'n_waypoints': 8, **extra}
+    options = {**OCCUPANCY_OPTIONS, **extra}
     env, blocked, ceiling = occupancy_environment(
         canvas.values, RESOLUTION_M, d_t_max=options['d_t_max'],
         z_margin_m=options['z_margin_m'], altitudes=(z, z), name=name)
@@ -320,8 +320,7 @@ def _maze(seed):
             c.rect(k * pitch - wall / 2, k * pitch + wall / 2, m * pitch - wall / 2,
                    m * pitch + wall / 2)
     return _occupancy_map('occ_maze', 8, 'a 5 x 5 corridor maze (10 m cells, 1 m walls), '
-                          'one corner to the other', c, (5.0, 5.0), (45.0, 45.0), seed, True,
-                          n_waypoints=12)
+                          'one corner to the other', c, (5.0, 5.0), (45.0, 45.0), seed, True)
 
 
 def _thick_wall(seed):
@@ -383,7 +382,7 @@ def _elevation_map(name, difficulty, description, seed, peaks, *, ceiling_m=None
     env = Environment.from_dem(dem, peaks=tuple(GaussianPeak(*p) for p in peaks), name=name)
     start = np.array([start_xy[0], start_xy[1], altitude_m])
     goal = np.array([goal_xy[0], goal_xy[1], altitude_m])
-    options = {**ELEVATION_OPTIONS, 'n_waypoints': 8}
+    options = dict(ELEVATION_OPTIONS)
     if ceiling_m is not None:
         options['ceiling_m'] = float(ceiling_m)
     return BenchMap(name, difficulty, 'elevation', description, env, start, goal, options,

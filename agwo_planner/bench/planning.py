@@ -44,7 +44,7 @@ from agwo_planner.bench.common import json_safe, machine_info
 from agwo_planner.bench.optimizers import BENCH_ALGORITHMS, bench_algorithms
 from agwo_planner.optim.base import check_int, uniform_population
 from agwo_planner.optim.registry import canonical_name, REGISTRY
-from agwo_planner.planning.encoding import PathEncoding, sample_spline
+from agwo_planner.planning.encoding import DEFAULT_WAYPOINTS, PathEncoding, sample_spline
 from agwo_planner.planning.planner import plan, PlannerConfig
 from agwo_planner.planning.verify import verify_path
 import numpy as np
@@ -262,7 +262,8 @@ def search_encoding(env, start, goal, config):
     if config.ceiling_m is not None:
         z_high = min(z_high, config.ceiling_m)
     kind = getattr(config, 'resolved_encoding', config.encoding)
-    return PathEncoding.build(kind, start, goal, config.n_waypoints, env.extent,
+    n_waypoints = DEFAULT_WAYPOINTS if config.n_waypoints is None else config.n_waypoints
+    return PathEncoding.build(kind, start, goal, n_waypoints, env.extent,
                               (z_low, z_high), margin=0.0)
 
 

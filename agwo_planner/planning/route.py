@@ -205,7 +205,8 @@ def _terrain_max(grid, max_cells):
                          along_x[f::f][:rows])
 
 
-def _cells(env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m, buffer_m):
+def _cells(env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m, buffer_m,
+           with_threat=True):
     grid = env.terrain
     rows, cols = terrain_max.shape
     safe = terrain_max + d_t_min + margin_m
@@ -235,7 +236,7 @@ def _cells(env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m, 
         blocked |= raise_to & (over > top_m)
         altitude = np.where(raise_to & (over <= top_m), np.maximum(altitude, over), altitude)
         altitude = np.where(inside & passes_under, np.minimum(altitude, under), altitude)
-    cones = env.cone_array()
+    cones = env.cone_array() if with_threat else np.zeros((0, 4))
     if len(cones):
         d = np.hypot(gx[..., None] - cones[:, 0], gy[..., None] - cones[:, 1])
         threat = crash_probability(d, altitude[..., None], cones, d_t_min, d_t_max).sum(-1)
@@ -359,7 +360,7 @@ def find_routes(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_
 
     f, terrain_max = _terrain_max(env.terrain, int(max_cells))
     args = (env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m)
-    cells = _cells(*args, 0.0)
+    cells = _cells(*args, 0.0, with_threat=False)      # for the connectivity check
     rows, cols = cells.shape
     n = rows * cols
     src = np.ravel_multi_index(cells.cell_of(start[0], start[1]), cells.shape)
@@ -372,12 +373,15 @@ def find_routes(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_
         return _no_route(cells, labels == labels[src], goal, top_m, env, t0, meta)
     # routes keep buffer_m from obstacles where such a route exists
     buffer_m = max(cells.dx, cells.dy) if buffer_m is None else _check('buffer_m', buffer_m, 0.0)
+    buffered = None
     if buffer_m > 0.0:
         buffered = _cells(*args, buffer_m)
         labels, _ = ndimage.label(~buffered.blocked, structure=np.ones((3, 3), dtype=bool))
         labels = labels.reshape(-1)
         if labels[src] == labels[dst]:
             cells = buffered
+    if cells is not buffered:
+        cells = _cells(*args, 0.0)
     a, b, length, cost = _edges(cells, weights, straight)
     graph, edge_rows = _graph(n, a, b, cost)
     base_weights = graph.data.copy()
@@ -431,7 +435,8 @@ def _pull(route, cells, clear, weights, straight_m):
 
     From each kept vertex, the farthest later vertex is taken whose straight leg stays
     above ``clear`` everywhere (sampled every half cell) and whose eq. 4 estimate is not
-    above that of the grid cells it replaces.
+    above that of the grid cells it replaces.  Only the next vertex and the vertices where
+    the grid route changes direction are candidates (the ends of its straight runs).
     """
     n = len(route)
     rows, cols = cells.shape
@@ -440,16 +445,20 @@ def _pull(route, cells, clear, weights, straight_m):
     def cell_values(points):
         i = np.clip(np.floor((points[..., 0] - cells.x0) / cells.dx + 0.5), 0, cols - 1)
         j = np.clip(np.floor((points[..., 1] - cells.y0) / cells.dy + 0.5), 0, rows - 1)
-        return clear[j.astype(np.intp), i.astype(np.intp)], \
-            threat[j.astype(np.intp), i.astype(np.intp)]
+        i, j = i.astype(np.intp), j.astype(np.intp)
+        return clear[j, i], threat[j, i]
 
     step = 0.5 * min(cells.dx, cells.dy)
     _, p_route = cell_values(route)
     cum = np.concatenate([[0.0], np.cumsum(_leg_cost(route, weights, straight_m, p_route))])
+    heading = np.sign(np.diff(route[:, :2], axis=0))
+    turns = np.nonzero(np.any(heading[1:] != heading[:-1], axis=1))[0] + 1
+    corners = np.concatenate([turns, [n - 1]])
     keep = [0]
     while keep[-1] < n - 1:
         i = keep[-1]
-        later = route[i + 1:]
+        cand = np.unique(np.concatenate([[i + 1], corners[corners > i]]))
+        later = route[cand]
         span = float(np.linalg.norm(later[:, :2] - route[i, :2], axis=1).max())
         t = np.linspace(0.0, 1.0, max(2, int(math.ceil(span / step)) + 1))
         legs = route[i] + t[None, :, None] * (later[:, None, :] - route[i])   # (j, K, 3)
@@ -457,13 +466,12 @@ def _pull(route, cells, clear, weights, straight_m):
         # every leg is sampled at the same parameters (at least every half cell); its end
         # cells are free by construction (start and goal cells may sit below the floor)
         ok = np.all(legs[:, 1:-1, 2] >= floor[:, 1:-1], axis=1)
-        p_mean = p.mean(1)
         leg_3d = np.linalg.norm(later - route[i], axis=1)
         cost = (weights.fuel * weights.fuel_per_km * leg_3d / 1000.0
-                + weights.threat * p_mean * leg_3d / straight_m)
-        ok &= cost <= cum[i + 1:] - cum[i] + 1e-9
+                + weights.threat * p.mean(1) * leg_3d / straight_m)
+        ok &= cost <= cum[cand] - cum[i] + 1e-9
         ok[0] = True                                       # the next cell is always allowed
-        keep.append(i + 1 + int(np.nonzero(ok)[0].max()))
+        keep.append(int(cand[np.nonzero(ok)[0].max()]))
     return route[keep]
 
 
