@@ -125,7 +125,7 @@ def test_search_bounds_are_the_planners(monkeypatch):
 
     monkeypatch.setattr(planner_module, 'make_optimizer', spy)
     sc = load_scenario(packaged_scenario_path('paper'))
-    # the bench starts every algorithm from one population, i.e. unseeded (route seeding
+    # the bench draws a shared initial population only for unseeded plans (route seeding
     # picks its own waypoint count and encoding)
     for config in (PlannerConfig(ceiling_m=3500.0, max_iter=2, seed=0, repair_rounds=0,
                                  seeding='none'),
