@@ -29,6 +29,8 @@ DEFAULT_MAX_DEVIATION_V_M = 5.0
 DEFAULT_MAX_POINTS = 50
 # Bound refinements tried when the Douglas-Peucker result is unsafe (halving each).
 _REFINEMENTS = 8
+# Whole-polyline checks allowed per kept point while greedily merging.
+_MERGE_CALLS_PER_POINT = 4
 
 
 class UnsafePathError(RuntimeError):
@@ -178,6 +180,25 @@ def douglas_peucker(path, max_deviation_h_m, max_deviation_v_m=None):
     return np.flatnonzero(keep)
 
 
+def _split_until_safe(pts, is_safe, bound_h, bound_v):
+    """Return the indices of a top-down split whose legs are in bounds and safe alone."""
+    keep = np.zeros(len(pts), dtype=bool)
+    keep[[0, -1]] = True
+    stack = [(0, len(pts) - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j - i < 2:
+            continue
+        ratio, m = _score(pts, i, j, bound_h, bound_v)
+        if ratio > 1.0 or not _call(is_safe, pts[[i, j]])[0]:
+            if not i < m < j:
+                m = (i + j) // 2
+            keep[m] = True
+            stack.append((i, m))
+            stack.append((m, j))
+    return np.flatnonzero(keep)
+
+
 def _call(is_safe, points):
     verdict = is_safe(np.array(points, dtype=float))
     if isinstance(verdict, tuple):
@@ -204,18 +225,24 @@ def thin_path_indices(path, is_safe, *, max_items=DEFAULT_MAX_POINTS,
     if not ok:
         raise UnsafePathError(f'the unthinned path is not safe: {reason}', reason)
 
-    # 1. Douglas-Peucker within the bounds, tightened until its straight legs are safe.
-    idx = np.arange(len(pts))
-    scale = 1.0
-    for _ in range(_REFINEMENTS):
-        cand = douglas_peucker(pts, bound_h * scale, bound_v * scale)
-        if len(cand) == len(pts):
-            break
-        ok, reason = _call(is_safe, pts[cand])
-        if ok:
-            idx = cand
-            break
-        scale /= 2.0
+    # 1. Top-down splitting: a leg is split at its worst point while it is outside the
+    # bounds or unsafe on its own (legs between neighbouring dense points are parts of the
+    # safe path, so this ends); then the whole polyline is checked (turns at vertices,
+    # total cost).  If that fails, Douglas-Peucker with bounds halved until safe.
+    idx = _split_until_safe(pts, is_safe, bound_h, bound_v)
+    ok, reason = _call(is_safe, pts[idx])
+    if not ok:
+        idx = np.arange(len(pts))
+        scale = 0.5
+        for _ in range(_REFINEMENTS):
+            cand = douglas_peucker(pts, bound_h * scale, bound_v * scale)
+            if len(cand) == len(pts):
+                break
+            ok, reason = _call(is_safe, pts[cand])
+            if ok:
+                idx = cand
+                break
+            scale /= 2.0
     keep = [int(i) for i in idx]
 
     # 2. Greedy merging within the bounds: the interior point whose removal moves the
@@ -223,7 +250,8 @@ def thin_path_indices(path, is_safe, *, max_items=DEFAULT_MAX_POINTS,
     # A removal rejected once for the same neighbourhood is not retried: this only
     # skips safe removals, it never accepts an unchecked polyline.
     rejected = set()
-    while len(keep) > 2:
+    calls_left = _MERGE_CALLS_PER_POINT * len(keep)       # a bounded number of checks
+    while len(keep) > 2 and calls_left > 0:
         order = []
         for pos in range(1, len(keep) - 1):
             ratio, _ = _score(pts, keep[pos - 1], keep[pos + 1], bound_h, bound_v)
@@ -236,6 +264,9 @@ def thin_path_indices(path, is_safe, *, max_items=DEFAULT_MAX_POINTS,
                    keep[min(pos + 2, len(keep) - 1)])
             if key in rejected:
                 continue
+            if calls_left <= 0:
+                break
+            calls_left -= 1
             trial = keep[:pos] + keep[pos + 1:]
             ok, _ = _call(is_safe, pts[trial])
             if ok:
@@ -261,12 +292,14 @@ def thin_path(path, is_safe, *, max_items=DEFAULT_MAX_POINTS,
     Reduce a dense path to few waypoints whose straight legs pass ``is_safe``.
 
     1. The unthinned path must pass ``is_safe``; otherwise nothing can be thinned.
-    2. Douglas-Peucker within the horizontal and vertical deviation bounds; if that
-       polyline is unsafe, the bounds are halved until it is safe (in the limit, the
-       unthinned path).
+    2. Top-down splitting: starting from the straight start-goal leg, a leg is split
+       at its worst dense point while that point is outside the horizontal or vertical
+       bound or the leg alone fails ``is_safe``; the polyline is then checked whole.
+       Only if that fails (a turn limit, the total cost): Douglas-Peucker with the
+       bounds halved until the polyline is safe (in the limit, the unthinned path).
     3. Greedy merging: the interior point whose removal moves the polyline least is
        dropped, as long as every dense point stays within the bounds of its leg and the
-       result still passes ``is_safe``.
+       result still passes ``is_safe`` (at most four whole checks per kept point).
     4. The result must have at most ``max_items`` points.
 
     Parameters
