@@ -17,6 +17,7 @@ import threading
 import time
 from typing import Optional
 
+from agwo_planner.codes import Code
 from agwo_planner.optim.base import check_int, run, STATUS_CANCELLED
 from agwo_planner.optim.registry import canonical_name, make_optimizer, REGISTRY
 from agwo_planner.planning.cost import (CostWeights, FUEL, guard_radius, LENGTH, Limits, PathCost,
@@ -28,9 +29,9 @@ from agwo_planner.planning.verify import (check_endpoint, INVALID_PATH, OK, veri
 import numpy as np
 from scipy.optimize import minimize
 
-CANCELLED = 'CANCELLED'
-TIMEOUT = 'TIMEOUT'
-NO_VALID_PATH = 'NO_VALID_PATH'
+CANCELLED = Code.CANCELLED
+TIMEOUT = Code.TIMEOUT
+NO_VALID_PATH = Code.NO_VALID_PATH
 
 #: Population initialisation: from the route stage's corridors, or none (the paper's method).
 SEEDINGS = ('route', 'none')
@@ -343,7 +344,7 @@ class PlanResult:
             return None if v is None or not math.isfinite(v) else float(v)
 
         out = {
-            'success': bool(self.success), 'code': self.code,
+            'success': bool(self.success), 'code': str(self.code),
             'cost': {k: number(v) for k, v in self.cost.items()},
             'length_m': number(self.length_m), 'min_clearance_m': number(self.min_clearance_m),
             'waypoints': np.asarray(self.waypoints).tolist(),
@@ -581,7 +582,7 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
 
 
 def _route_stats(route):
-    return {'code': route.code, 'n_routes': len(route.routes),
+    return {'code': str(route.code), 'n_routes': len(route.routes),
             'lengths_m': [float(v) for v in route.lengths],
             'cell_m': [float(v) for v in route.cell_m], 'shape': [int(v) for v in route.shape],
             'runtime_s': float(route.runtime_s)}

@@ -37,6 +37,7 @@ import math
 import time
 from typing import Optional, Tuple
 
+from agwo_planner.codes import Code
 from agwo_planner.env.model import crash_probability
 from agwo_planner.planning.cost import CostWeights
 import numpy as np
@@ -44,8 +45,8 @@ from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-OK = 'OK'
-NO_ROUTE = 'NO_ROUTE'
+OK = Code.OK
+NO_ROUTE = Code.NO_ROUTE
 
 #: Default number of coarse cells (about 200 x 200); the graph search then takes milliseconds.
 DEFAULT_MAX_CELLS = 40_000

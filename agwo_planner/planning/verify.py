@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import math
 from typing import Optional, Tuple
 
+from agwo_planner.codes import Code
 from agwo_planner.planning.cost import Limits
 import numpy as np
 
@@ -61,20 +62,20 @@ _R_STEEPEST = 1.0 / math.sqrt(2.0)
 # Chunk size (legs x zones or intervals x peaks) of the vectorized kernels, to bound memory.
 _CHUNK = 1 << 20
 
-# Failure codes, mirroring nav2's ComputePathToPose error codes where one exists.
-OK = 'OK'
-START_OUTSIDE_MAP = 'START_OUTSIDE_MAP'
-GOAL_OUTSIDE_MAP = 'GOAL_OUTSIDE_MAP'
-START_OCCUPIED = 'START_OCCUPIED'
-GOAL_OCCUPIED = 'GOAL_OCCUPIED'
-OUTSIDE_MAP = 'OUTSIDE_MAP'
-TERRAIN_CLEARANCE = 'TERRAIN_CLEARANCE'
-NO_FLY_ZONE = 'NO_FLY_ZONE'
-ALTITUDE_BAND = 'ALTITUDE_BAND'
-CEILING = 'CEILING'
-CLIMB_ANGLE = 'CLIMB_ANGLE'
-TURN_ANGLE = 'TURN_ANGLE'
-INVALID_PATH = 'INVALID_PATH'
+# Failure codes (agwo_planner.codes.Code, with nav2's ComputePathToPose numbers).
+OK = Code.OK
+START_OUTSIDE_MAP = Code.START_OUTSIDE_MAP
+GOAL_OUTSIDE_MAP = Code.GOAL_OUTSIDE_MAP
+START_OCCUPIED = Code.START_OCCUPIED
+GOAL_OCCUPIED = Code.GOAL_OCCUPIED
+OUTSIDE_MAP = Code.OUTSIDE_MAP
+TERRAIN_CLEARANCE = Code.TERRAIN_CLEARANCE
+NO_FLY_ZONE = Code.NO_FLY_ZONE
+ALTITUDE_BAND = Code.ALTITUDE_BAND
+CEILING = Code.CEILING
+CLIMB_ANGLE = Code.CLIMB_ANGLE
+TURN_ANGLE = Code.TURN_ANGLE
+INVALID_PATH = Code.INVALID_PATH
 
 
 @dataclass(frozen=True)
@@ -467,25 +468,25 @@ def check_endpoint(env, point, d_t_min, role):
 
     """
     p = np.asarray(point, dtype=float).reshape(-1)
-    upper = role.upper()
+    outside, occupied = (Code.endpoint(role, f) for f in ('OUTSIDE_MAP', 'OCCUPIED'))
     if p.shape != (3,) or not np.all(np.isfinite(p)):
         return _fail(INVALID_PATH, f'{role} must be 3 finite numbers (x, y, z), got '
                      f'{np.asarray(point).tolist()}', None)
     xmin, xmax, ymin, ymax = env.extent
     if not env.terrain.contains(p[0], p[1]):
-        return _fail(f'{upper}_OUTSIDE_MAP', f'{role} ({p[0]:.1f}, {p[1]:.1f}) is outside the '
+        return _fail(outside, f'{role} ({p[0]:.1f}, {p[1]:.1f}) is outside the '
                      f'map x in [{xmin:.1f}, {xmax:.1f}], y in [{ymin:.1f}, {ymax:.1f}]', p)
     ground = float(terrain_upper_bound(env, p[:1], p[1:2])[0])
     if p[2] < ground + d_t_min:
         where = 'below the terrain' if p[2] < float(env.terrain.height(p[0], p[1])) \
             else 'too close to the terrain'
-        return _fail(f'{upper}_OCCUPIED', f'{role} at z = {p[2]:.1f} m is {where}: the fused '
+        return _fail(occupied, f'{role} at z = {p[2]:.1f} m is {where}: the fused '
                      f'terrain (eq. 3) reaches {ground:.1f} m there and {d_t_min:.1f} m of '
                      f'clearance are required', p)
     hit, _ = _nofly_violation(env, p[None], p[None])
     if hit is not None:
         _, zone, dist, _ = hit
-        return _fail(f'{upper}_OCCUPIED', f'{role} is inside {_describe_zone(env, zone)}: '
+        return _fail(occupied, f'{role} is inside {_describe_zone(env, zone)}: '
                      f'{dist:.2f} m from its axis, {env.no_fly[zone].radius - dist:.2f} m '
                      f'inside', p)
     return None
