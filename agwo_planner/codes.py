@@ -84,6 +84,8 @@ class Code(_StrEnum):
     INVALID_START = ('INVALID_START', None)
     NO_START = ('NO_START', None)
     TF_ERROR = ('TF_ERROR', NAV2_TF_ERROR)
+    #: Settings that contradict each other once map-derived defaults apply.
+    INVALID_PARAMETERS = ('INVALID_PARAMETERS', None)
     #: The verified path could not be decimated to ``max_path_poses`` poses that verify.
     PATH_TOO_LONG = ('PATH_TOO_LONG', NAV2_NO_VALID_PATH)
     VERIFICATION_FAILED = ('VERIFICATION_FAILED', NAV2_NO_VALID_PATH)

@@ -43,7 +43,7 @@ NX, NY, CELL = 40, 30, 25.0
 #: Fast plans (the fuzz is about input handling, not plan quality).
 PARAMS = {'pop_size': 10, 'max_iter': 30, 'time_budget_s': 1.0, 'seed': 7,
           'elevation_scale_m': 1.0, 'default_altitude_agl_m': 30.0, 'start_x': 60.0,
-          'start_y': 60.0, 'max_path_poses': 400}
+          'start_y': 60.0, 'max_path_poses': 400, 'map_mode': 'elevation'}
 FINAL = ('succeeded', 'failed', 'cancelled')
 #: Longest wait for a goal's final status (a 1e6 m climb over walls plans for ~40 s on a
 #: loaded 2-core machine: the planner's dense verification is outside its time budget).
@@ -445,16 +445,18 @@ class FuzzRun:
         pts = np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z]
                         for p in msg.poses]).reshape(-1, 3)
         problem = None
-        held, image = self.node._map, self.node._image   # what the node holds, unchanged
-        if held is None:                                  # until the next message is sent
+        inputs = self.node.terrain_inputs             # what the node holds, unchanged
+        held, image = inputs.grid, inputs.image       # until the next message is sent
+        if held is None:
             problem = 'a Path was published without an accepted map'
         elif len(pts) > PARAMS['max_path_poses']:
             problem = f'{len(pts)} poses > max_path_poses'
         else:
             paired = None
-            if image is not None and image[1] is None and image[2].shape == held[2].shape:
-                paired = image[2]
-            report = verify_path(truth_environment(held[2], paired), pts, d_t_min=10.0)
+            if (image is not None and image.geometry is None
+                    and image.heights.shape == held.values.shape):
+                paired = image.heights
+            report = verify_path(truth_environment(held.values, paired), pts, d_t_min=10.0)
             if not report.ok:
                 problem = report.reason
         with self.changed:
@@ -468,7 +470,7 @@ class FuzzRun:
             return self.changed.wait_for(predicate, timeout)
 
     def _idle(self, timeout):
-        return _poll(lambda: self.node._job is None and self.node._events.empty(), timeout)
+        return _poll(lambda: not self.node.busy, timeout)
 
     def send(self, topic, msg, label, timeout=GOAL_TIMEOUT_S):
         """
@@ -490,8 +492,8 @@ class FuzzRun:
         self.messages[topic] += 1
         self.labels[label] += 1
         count = len(self.statuses)
-        version = node._input_version
-        goals = node._goal_counter
+        version = node.terrain_inputs.versions
+        goals = node.goals_received
         t0 = time.monotonic()
         self.pubs[topic].publish(msg)
         if topic == 'goal':
@@ -506,10 +508,10 @@ class FuzzRun:
                                        f'{timeout} s')
         elif topic in ('map', 'image'):
             # taken: a new input version, or a refusal; an identical map changes nothing
-            _poll(lambda: node._input_version != version
+            _poll(lambda: node.terrain_inputs.versions != version
                   or any(s['code'] == 'INVALID_MAP' for _, s in self.statuses[count:]), 2.0)
         else:
-            _poll(lambda: node._start_msg is not None and _same(node._start_msg[0], msg), 2.0)
+            _poll(lambda: node.start_input is not None and _same(node.start_input.xyz, msg), 2.0)
         self._idle(timeout)
         # every Path of a success is checked before the next message can change the map
         self._wait(lambda: len(self.paths) >= self._published(), 2.0)
@@ -524,7 +526,7 @@ class FuzzRun:
         kinds, weights = zip(*KINDS)
         kind = kinds[int(rng.choice(len(kinds), p=np.array(weights) / sum(weights)))]
         early = rng.random() < 0.5           # drawn always: the sequence depends on the seed only
-        if kind == 'good_map' or self.node._map is None and early:
+        if kind == 'good_map' or self.node.terrain_inputs.grid is None and early:
             self.send('map', good_map(rng), 'map:valid')
         elif kind == 'map':
             self.send('map', *hostile_map(rng))

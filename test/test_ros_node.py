@@ -56,7 +56,7 @@ GOAL = (900.0, 680.0)
 AGL = 30.0
 FAST = {'pop_size': 20, 'max_iter': 60, 'seed': 3, 'time_budget_s': 2.0,
         'default_altitude_agl_m': AGL, 'elevation_scale_m': 1.0, 'start_x': START[0],
-        'start_y': START[1]}
+        'start_y': START[1], 'map_mode': 'elevation'}
 # A plan that runs until its time budget (for preemption, cancel and responsiveness tests).
 SLOW = {'max_iter': 10_000_000, 'time_budget_s': 2.0}
 # Walls up to the ceiling make the search harder: a larger budget for those maps.
@@ -588,7 +588,7 @@ def test_parameter_file_loads_with_command_line_overrides(ros):
     # parameter_overrides (FAST) win over the file; the file still sets the rest
     assert node.get_parameter('pop_size').value == FAST['pop_size']
     assert node.get_parameter('d_t_max').value == 300.0
-    assert node.get_parameter('map_mode').value == 'elevation'
+    assert node.get_parameter('map_mode').value == 'elevation'       # FAST overrides 'auto'
     assert node.get_parameter('threats.x').value == [100.0, 200.0]
     assert node.get_parameter('no_fly.x').value in (None, [])        # [] in YAML
     assert node.lifecycle_state == 'active'
@@ -748,15 +748,15 @@ def test_the_environment_is_built_once_per_map_and_shared_by_goals(ros):
         ros.send_goal(*goal)
         ros.wait_status(lambda s: s['state'] == 'succeeded', since=since,
                         timeout=FAST['time_budget_s'] + 2.0)
-        envs.append(node._env_cache[2])
+        envs.append(node._cache.current.env)
     assert envs[0] is envs[1]
     since = len(ros.statuses)
     ros.publish_map(_map_msg(_hill_heights() + 1.0))
     ros.send_goal(*GOAL)
     ros.wait_status(lambda s: s['state'] == 'succeeded' and s['trigger'] == 'goal',
                     since=since, timeout=2 * FAST['time_budget_s'] + 2.0)
-    assert node._env_cache[2] is not envs[0]
-    assert node._env_cache[2].terrain.heights.max() == envs[0].terrain.heights.max() + 1.0
+    assert node._cache.current.env is not envs[0]
+    assert node._cache.current.env.terrain.heights.max() == envs[0].terrain.heights.max() + 1.0
 
 
 def test_rotated_maps_absurd_heights_and_images_are_refused_with_a_reason(ros):

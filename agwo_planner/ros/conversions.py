@@ -45,7 +45,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 #: Cell value of an unknown cell in a nav_msgs/OccupancyGrid.
 UNKNOWN = -1
 #: How OccupancyGrid cell values are read.
-MAP_MODES = ('elevation', 'occupancy')
+MAP_MODES = ('auto', 'elevation', 'occupancy')
 #: Largest accepted grid (cells); a bigger map is rejected instead of exhausting memory.
 MAX_CELLS = 25_000_000
 #: Largest tolerated rotation angle of a map origin, in radians (about 5e-3 m at 5 km).
@@ -255,6 +255,42 @@ def occupancy_grid_values(msg):
     return geometry, values.copy()
 
 
+def resolve_map_mode(values, mode, occupied_threshold=65):
+    """
+    Return how a grid is read: ``elevation`` or ``occupancy``.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        int8 cell values.
+    mode : str
+        One of :data:`MAP_MODES`; ``auto`` decides from the values.
+    occupied_threshold : int
+        Cells ``>=`` this are occupied (1..100).
+
+    Returns
+    -------
+    str
+        ``occupancy`` when ``mode`` is ``occupancy``, or ``auto`` and every known
+        cell is 0 or ``>= occupied_threshold`` (map_server's trinary -1/0/100);
+        ``elevation`` otherwise.
+
+    Raises
+    ------
+    ValueError
+        On an unknown mode.
+
+    """
+    if mode not in MAP_MODES:
+        raise ValueError(f'map_mode must be one of {MAP_MODES}, got {mode!r}')
+    if mode != 'auto':
+        return mode
+    v = np.asarray(values)
+    known = v[v >= 0]
+    between = (known > 0) & (known < int(occupied_threshold))
+    return 'elevation' if bool(between.any()) else 'occupancy'
+
+
 def values_to_terrain(values, mode, *, scale_m, offset_m=0.0, occupied_threshold=65,
                       allow_unknown=False):
     """
@@ -265,7 +301,8 @@ def values_to_terrain(values, mode, *, scale_m, offset_m=0.0, occupied_threshold
     values : numpy.ndarray
         int8 cell values, shape ``(ny, nx)``.
     mode : str
-        ``'elevation'`` (value = height step) or ``'occupancy'`` (value = occupancy %).
+        ``'elevation'`` (value = height step), ``'occupancy'`` (value = occupancy %) or
+        ``'auto'`` (:func:`resolve_map_mode`).
     scale_m : float
         Metres per value step in elevation mode (> 0).
     offset_m : float
@@ -289,8 +326,7 @@ def values_to_terrain(values, mode, *, scale_m, offset_m=0.0, occupied_threshold
 
     """
     values = np.asarray(values)
-    if mode not in MAP_MODES:
-        raise ValueError(f'map_mode must be one of {MAP_MODES}, got {mode!r}')
+    mode = resolve_map_mode(values, mode, occupied_threshold)
     scale_m = _finite('elevation_scale_m', scale_m)
     offset_m = _finite('elevation_offset_m', offset_m)
     if mode == 'elevation':

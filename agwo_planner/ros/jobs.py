@@ -126,6 +126,11 @@ class JobRunner:
         """Return the running job, or None."""
         return self._current
 
+    @property
+    def pending(self):
+        """Return True while events wait for :meth:`drain`."""
+        return not self._events.empty()
+
     def start(self, request, kind=''):
         """
         Start a job, preempting (cancelling) the running one.

@@ -16,6 +16,7 @@ route's shape (8 with ``seeding: none``), and ``0`` disables ``time_budget_s``,
 ``max_nfev``, ``max_climb_deg``, ``max_turn_deg``, ``max_agl_m`` and ``ceiling_m``.
 """
 
+import dataclasses
 from dataclasses import dataclass, fields
 import math
 from typing import Optional, Tuple
@@ -95,9 +96,12 @@ _SPECS = (
     _Spec('max_path_poses', 5000, 'Most poses in a published Path (and path marker points); '
           'a longer path is published with a wider spacing.', 2, 100000),
     # ---- map interpretation
-    _Spec('map_mode', 'elevation', 'How OccupancyGrid cells are read: elevation (value 0..100 '
-          '-> offset + value * scale metres, -1 unknown = not flyable) or occupancy (cells >= '
-          'occupied_threshold are not flyable, flat ground at elevation_offset_m).',
+    _Spec('map_mode', 'auto', 'How OccupancyGrid cells are read: auto (occupancy when every '
+          'known cell is 0 or >= occupied_threshold, as map_server publishes; else elevation), '
+          'elevation (value 0..100 -> offset + value * scale metres, -1 unknown = not '
+          'flyable) or occupancy (cells >= occupied_threshold are not flyable, flat ground at '
+          'elevation_offset_m; default_altitude_agl_m, d_t_min, d_t_max, z_margin_m and '
+          'search_margin_m not set explicitly are then derived from the map size).',
           constraints=f'one of {", ".join(MAP_MODES)}'),
     _Spec('elevation_scale_m', 10.0, 'Elevation mode: metres per OccupancyGrid value step.',
           1e-6, _BIG),
@@ -126,7 +130,8 @@ _SPECS = (
     _Spec('h_min_m', 0.0, 'Minimum flight altitude H_min added to map/DEM heights (eq. 1).',
           0.0, _BIG),
     _Spec('default_altitude_agl_m', 100.0, 'Goal (and start_pose / start parameter) altitude '
-          'above the terrain when its z is 0, in metres; must be >= d_t_min.', 0.0, _BIG),
+          'above the terrain when its z is 0, in metres; must be >= d_t_min (for an '
+          'occupancy map, unless set: derived from the map size).', 0.0, _BIG),
     # ---- start
     _Spec('start_source', 'auto', 'Start of a plan: auto (latest start_pose or odom, else the '
           'scenario start, else start_x/y/z), topic, parameters or scenario.',
@@ -240,7 +245,7 @@ class NodeSettings:
     max_path_poses : int
         Most poses in a published Path.
     map_mode : str
-        ``elevation`` or ``occupancy``.
+        ``auto``, ``elevation`` or ``occupancy``.
     elevation_scale_m, elevation_offset_m : float
         Cell value -> metres.
     occupied_threshold : int
@@ -263,6 +268,9 @@ class NodeSettings:
         Threat peaks from parameters.
     no_fly : tuple of NoFlyZone
         No-fly zones from parameters.
+    explicit : frozenset of str
+        Parameters set explicitly (overrides, params file, ``set_parameters``): map-derived
+        defaults (:func:`for_terrain`) never replace them.
 
     """
 
@@ -273,7 +281,7 @@ class NodeSettings:
     diagnostics_period_s: float = 1.0
     path_spacing_m: float = 0.0
     max_path_poses: int = 5000
-    map_mode: str = 'elevation'
+    map_mode: str = 'auto'
     elevation_scale_m: float = 10.0
     elevation_offset_m: float = 0.0
     occupied_threshold: int = 65
@@ -291,6 +299,7 @@ class NodeSettings:
     start: Tuple[float, float, float] = (0.0, 0.0, 0.0)
     peaks: Tuple[GaussianPeak, ...] = ()
     no_fly: Tuple[NoFlyZone, ...] = ()
+    explicit: frozenset = frozenset()
 
 
 def descriptor(spec):
@@ -464,7 +473,7 @@ def planner_options_to_parameters(options):
     return out
 
 
-def settings_from_parameters(values):
+def settings_from_parameters(values, explicit=None):
     """
     Turn parameter values into validated :class:`NodeSettings`.
 
@@ -472,6 +481,11 @@ def settings_from_parameters(values):
     ----------
     values : Mapping
         Parameter name -> value (missing names keep their defaults).
+    explicit : iterable of str, optional
+        Names set explicitly.  None (the default) treats every value as final and
+        checks ``default_altitude_agl_m >= d_t_min`` here; otherwise that check waits
+        for :func:`for_terrain` unless ``map_mode`` is ``elevation`` or both are explicit
+        (an occupancy map may derive either).
 
     Returns
     -------
@@ -499,10 +513,10 @@ def settings_from_parameters(values):
         raise ValueError('frame_id must not be empty')
     if merged['elevation_scale_m'] <= 0:
         raise ValueError(f'elevation_scale_m must be > 0, got {merged["elevation_scale_m"]}')
-    if merged['default_altitude_agl_m'] < planner.d_t_min:
-        raise ValueError(f'default_altitude_agl_m ({merged["default_altitude_agl_m"]}) must be '
-                         f'>= d_t_min ({planner.d_t_min}): a z = 0 goal would be too close to '
-                         'the terrain')
+    final = explicit is None or merged['map_mode'] == 'elevation' or {
+        'default_altitude_agl_m', 'd_t_min'} <= set(explicit)
+    if final:
+        _check_default_altitude(merged['default_altitude_agl_m'], planner.d_t_min)
     if merged['dem_path'] and merged['scenario_path']:
         raise ValueError('set dem_path or scenario_path, not both')
     if merged['start_source'] == 'scenario' and not merged['scenario_path']:
@@ -530,7 +544,83 @@ def settings_from_parameters(values):
         default_altitude_agl_m=float(merged['default_altitude_agl_m']),
         start_source=merged['start_source'],
         start=(float(merged['start_x']), float(merged['start_y']), float(merged['start_z'])),
-        peaks=_threats(merged), no_fly=_zones(merged))
+        peaks=_threats(merged), no_fly=_zones(merged),
+        explicit=frozenset(() if explicit is None else explicit))
+
+
+def _check_default_altitude(altitude, d_t_min):
+    if altitude < d_t_min:
+        raise ValueError(f'default_altitude_agl_m ({altitude}) must be >= d_t_min ({d_t_min}): '
+                         'a z = 0 goal would be too close to the terrain')
+
+
+#: Parameters an occupancy map derives from its size unless they are set explicitly.
+OCCUPANCY_DERIVED = ('default_altitude_agl_m', 'd_t_min', 'd_t_max', 'z_margin_m',
+                     'search_margin_m')
+
+
+def occupancy_defaults(extent_m):
+    """
+    Return metre-scale settings for a flat occupancy map of a given size.
+
+    The flight altitude above the ground is 5 % of the map's longer side, within
+    1..100 m (5 m for a 100 m map); the clearance ``d_t_min`` is 40 % of it, the
+    band of eq. 7 (``d_t_max``) twice it, and waypoints may climb one altitude above
+    that (``z_margin_m``), so occupied cells become walls of 3 altitudes (15 m for a
+    100 m map) that a path cannot pass.
+
+    Parameters
+    ----------
+    extent_m : float
+        The longer side of the map in metres.
+
+    Returns
+    -------
+    dict
+        :data:`OCCUPANCY_DERIVED` name -> value.
+
+    """
+    altitude = min(max(0.05 * float(extent_m), 1.0), 100.0)
+    return {'default_altitude_agl_m': altitude, 'd_t_min': 0.4 * altitude,
+            'd_t_max': 2.0 * altitude, 'z_margin_m': altitude, 'search_margin_m': 0.2 * altitude}
+
+
+def for_terrain(settings, map_mode, extent_m):
+    """
+    Return the settings of one plan on a terrain.
+
+    Parameters
+    ----------
+    settings : NodeSettings
+        The node's settings.
+    map_mode : str or None
+        How the map was read (``occupancy`` derives :func:`occupancy_defaults` for
+        every :data:`OCCUPANCY_DERIVED` parameter not in ``settings.explicit``).
+    extent_m : float
+        The terrain's longer side in metres.
+
+    Returns
+    -------
+    NodeSettings
+        The effective settings (``settings`` itself when nothing is derived).
+
+    Raises
+    ------
+    ValueError
+        If ``default_altitude_agl_m < d_t_min`` in the effective settings.
+
+    """
+    derived = {}
+    if map_mode == 'occupancy':
+        derived = {k: v for k, v in occupancy_defaults(extent_m).items()
+                   if k not in settings.explicit}
+    out = settings
+    if derived:
+        altitude = derived.pop('default_altitude_agl_m', settings.default_altitude_agl_m)
+        out = dataclasses.replace(settings, default_altitude_agl_m=altitude,
+                                  planner=settings.planner.replace(**derived))
+    _check_default_altitude(out.default_altitude_agl_m, out.planner.d_t_min)
+    return out
 
 
 def parameter_values(node, specs, changes=()):

@@ -17,9 +17,9 @@ merged in: its NaN pixels become blocked), or an image with its own geometry
 (``elevation.resolution`` > 0).  Threats of a scenario file (peaks, cones, no-fly
 zones) stay in force when a map replaces its terrain.
 
-``map_mode: auto`` (:func:`resolve_map_mode`) reads a grid as occupancy when every
-known cell is free (0) or occupied (>= ``occupied_threshold``), which is what
-nav2's map_server publishes for a trinary map (-1, 0, 100); anything else is
+``map_mode: auto`` (:func:`.conversions.resolve_map_mode`) reads a grid as occupancy
+when every known cell is free (0) or occupied (>= ``occupied_threshold``), which is
+what nav2's map_server publishes for a trinary map (-1, 0, 100); anything else is
 elevation (value x ``elevation_scale_m`` metres).
 """
 
@@ -30,11 +30,8 @@ from typing import Optional
 
 from agwo_planner.env.model import Environment, Grid
 from agwo_planner.ros.conversions import (add_walls, fuse, GridGeometry, MAX_ABS_ELEVATION_M,
-                                          TerrainSource, values_to_terrain)
+                                          resolve_map_mode, TerrainSource, values_to_terrain)
 import numpy as np
-
-#: Accepted ``map_mode`` values; ``auto`` is resolved per map by :func:`resolve_map_mode`.
-MAP_MODES = ('auto', 'elevation', 'occupancy')
 
 
 @dataclass(frozen=True, eq=False)
@@ -178,42 +175,6 @@ class Terrain:
     def blocked(self):
         """Return the blocked-node mask of the source (None if nothing is blocked)."""
         return self.source.blocked
-
-
-def resolve_map_mode(values, mode, occupied_threshold=65):
-    """
-    Return how a grid is read: ``elevation`` or ``occupancy``.
-
-    Parameters
-    ----------
-    values : numpy.ndarray
-        int8 cell values.
-    mode : str
-        One of :data:`MAP_MODES`; ``auto`` decides from the values.
-    occupied_threshold : int
-        Cells ``>=`` this are occupied (1..100).
-
-    Returns
-    -------
-    str
-        ``occupancy`` when ``mode`` is ``occupancy``, or ``auto`` and every known
-        cell is 0 or ``>= occupied_threshold`` (map_server's trinary -1/0/100);
-        ``elevation`` otherwise.
-
-    Raises
-    ------
-    ValueError
-        On an unknown mode.
-
-    """
-    if mode not in MAP_MODES:
-        raise ValueError(f'map_mode must be one of {MAP_MODES}, got {mode!r}')
-    if mode != 'auto':
-        return mode
-    v = np.asarray(values)
-    known = v[v >= 0]
-    between = (known > 0) & (known < int(occupied_threshold))
-    return 'elevation' if bool(between.any()) else 'occupancy'
 
 
 def map_terrain(values, settings):
@@ -577,6 +538,12 @@ class TerrainCache:
         self._lock = threading.Lock()
         self._terrain = None          # (key, Terrain)
         self._walled = None           # (key, ceiling, Environment)
+
+    @property
+    def current(self):
+        """Return the cached :class:`Terrain`, or None."""
+        cached = self._terrain
+        return None if cached is None else cached[1]
 
     def terrain(self, inputs, settings, cancelled=None):
         """
