@@ -1,10 +1,13 @@
 # Parameters of the agwo_planner planner node (executable planner_node, node name agwo_planner).
 #   ros2 run agwo_planner planner_node --ros-args --params-file config/planner.yaml
+#   ros2 run agwo_planner planner_node --ros-args -r __ns:=/uav1 --params-file config/planner.yaml
+# Keyed '/**' (any node name, any namespace), so a namespace or a renamed node still reads
+# it; pass it to the planner node only (e.g. the launch file's params_file).
 # Every parameter is declared with a description and range (ros2 param describe ...).
 # Floats must be written with a decimal point (10.0, not 10): ROS parameters are typed.
 # Optional planner settings use sentinels: seed -1 = new seed per plan; 0 = off for
 # time_budget_s, max_nfev, max_climb_deg, max_turn_deg, max_agl_m and ceiling_m.
-agwo_planner:
+/**:
   ros__parameters:
     # --- node (read-only: autostart, frame_id, diagnostics_period_s)
     autostart: true                 # configure + activate without a lifecycle manager
@@ -18,7 +21,10 @@ agwo_planner:
     max_path_poses: 5000
 
     # --- map topic interpretation
-    map_mode: elevation             # elevation (0..100 -> metres) | occupancy
+    # auto: a grid of only -1, 0 and values >= occupied_threshold (map_server) is occupancy,
+    # anything else elevation; occupancy derives default_altitude_agl_m, d_t_min, d_t_max,
+    # z_margin_m and search_margin_m from the map size unless set here or with -p.
+    map_mode: auto                  # auto | elevation (0..100 -> metres) | occupancy
     elevation_scale_m: 10.0         # metres per OccupancyGrid value step
     elevation_offset_m: 0.0         # height of value 0 (or the flat ground in occupancy mode)
     occupied_threshold: 65          # occupancy mode: values >= this are not flyable

@@ -347,8 +347,8 @@ def _flatten(mapping, prefix=''):
 
 def test_planner_yaml_lists_every_parameter_with_its_default():
     data = yaml.safe_load((ROOT / 'config' / 'planner.yaml').read_text())
-    assert list(data) == ['agwo_planner']
-    values = _flatten(data['agwo_planner']['ros__parameters'])
+    assert list(data) == ['/**']           # any node name and namespace
+    values = _flatten(data['/**']['ros__parameters'])
     assert set(values) == set(params.SPECS)
     for name, value in values.items():
         default = params.SPECS[name].default

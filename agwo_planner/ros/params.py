@@ -269,8 +269,8 @@ class NodeSettings:
     no_fly : tuple of NoFlyZone
         No-fly zones from parameters.
     explicit : frozenset of str
-        Parameters set explicitly (overrides, params file, ``set_parameters``): map-derived
-        defaults (:func:`for_terrain`) never replace them.
+        Parameters set explicitly (to a non-default value at start-up, or by
+        ``set_parameters``): map-derived defaults (:func:`for_terrain`) never replace them.
 
     """
 

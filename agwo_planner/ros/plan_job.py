@@ -120,7 +120,7 @@ class PlanRequest:
     terrain : TerrainInputs
         The terrain snapshot.
     start : StartInput or None
-        The request's start, else the latest ``start_pose``/``odom``, else None.
+        The latest ``start_pose``/``odom`` (a ``goal.start`` wins over it), or None.
     warm_start : numpy.ndarray or None
         A previous path to seed the population with.
     candidate : Candidate or None
@@ -271,7 +271,7 @@ def resolve_start(request, env, settings):
 
     """
     source = settings.start_source
-    msg = request.start
+    msg = request.goal.start or request.start
     file_in = request.terrain.file
     scenario_start = None if file_in is None else file_in.start
     if msg is not None and msg.source == 'get_plan':
@@ -415,8 +415,9 @@ def publishable_points(env, result, config, settings):
 
 
 def _extent(grid):
+    """Return the longer side of the area the grid's cells cover (nodes = cell centres)."""
     ny, nx = grid.shape
-    return max((nx - 1) * grid.dx, (ny - 1) * grid.dy)
+    return max(nx * grid.dx, ny * grid.dy)
 
 
 def execute(request, cache, cancelled, *, callback=None,
@@ -459,13 +460,13 @@ def execute(request, cache, cancelled, *, callback=None,
         return _failure(Code.NO_MAP, 'no map yet: publish a nav_msgs/OccupancyGrid on map, an '
                         'elevation image with elevation.resolution, or set dem_path or '
                         'scenario_path', t0)
+    common = {'map_mode': terrain.map_mode, 'terrain': terrain.source.description}
     try:
         settings = for_terrain(settings, terrain.map_mode, _extent(terrain.source.dem))
     except ValueError as exc:
-        return _failure(Code.INVALID_PARAMETERS, str(exc), t0)
+        return _failure(Code.INVALID_PARAMETERS, str(exc), t0, **common)
     env = terrain.env
-    common = {'settings': settings, 'map_mode': terrain.map_mode,
-              'terrain': terrain.source.description}
+    common['settings'] = settings
     start, problem = resolve_start(request, env, settings)
     if problem is not None:
         return _failure(*problem, t0, **common)

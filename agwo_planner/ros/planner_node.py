@@ -181,9 +181,12 @@ class PlannerNode(LifecycleNode):
         super().__init__(node_name, **kwargs)
         self._lock = threading.RLock()
         values = declare_parameters(self)
-        # parameters given on the command line, in a params file or as overrides
+        # Explicit: given a value other than the default (command line, params file,
+        # overrides) or set at run time; map-derived defaults never replace those.  A params
+        # file that lists the defaults (config/planner.yaml) leaves them derivable.
         overrides = getattr(self, '_parameter_overrides', {}) or {}
-        self._explicit = {name for name in SPECS if name in overrides}
+        self._explicit = {name for name in SPECS
+                          if name in overrides and values[name] != SPECS[name].default}
         self._settings = None
         self._config_error = ''
         try:
@@ -557,7 +560,7 @@ class PlannerNode(LifecycleNode):
     def _start_job(self, goal, trigger, *, warm_start=None, candidate=None,
                    publish_if_safe=False, announce_preemption=True):
         request = PlanRequest(goal, trigger, self._settings, self._terrain.inputs,
-                              start=goal.start or self._start_msg, warm_start=warm_start,
+                              start=self._start_msg, warm_start=warm_start,
                               candidate=candidate, publish_if_safe=publish_if_safe)
         job, old = self._runner.start(request, request.kind)
         self._timer_gap_max = 0.0
