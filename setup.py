@@ -9,7 +9,7 @@ def _data_files():
     files = [
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config', glob('config/*.yaml') + glob('config/*.rviz')),
         ('share/' + package_name + '/config/scenarios', glob('config/scenarios/*.yaml')),
     ]
     launch_files = glob('launch/*.launch.py')

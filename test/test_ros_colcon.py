@@ -19,6 +19,7 @@ import time
 
 import domain_coordinator
 import pytest
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE_FILES = ('package.xml', 'setup.py', 'setup.cfg', 'resource', 'agwo_planner', 'config',
@@ -76,6 +77,14 @@ def test_colcon_build_installs_executables_config_and_launch_files(tmp_path):
     assert {'launch', 'launch_ros.actions'} <= imported
     assert any(isinstance(n, ast.FunctionDef) and n.name == 'generate_launch_description'
                for n in tree.body)
+    declared = {n.args[0].value for n in ast.walk(tree) if isinstance(n, ast.Call)
+                and getattr(n.func, 'id', '') == 'DeclareLaunchArgument'}
+    assert {'namespace', 'dem_path', 'scenario_path', 'map_mode', 'params_file',
+            'rviz'} <= declared, declared
+    rviz = yaml.safe_load((share / 'config' / 'agwo_planner.rviz').read_text())
+    topics = {d['Topic']['Value'] for d in rviz['Visualization Manager']['Displays']
+              if 'Topic' in d}
+    assert topics == {'map', 'plan', 'agwo_planner/markers'}
     site = list(prefix.glob('lib/python3*/site-packages/agwo_planner/ros/planner_node.py'))
     assert site, 'the Python package was not installed'
 
