@@ -295,14 +295,15 @@ def test_second_goal_mid_plan_preempts_the_first(ros):
     assert wait_for(lambda: node.inputs['map'], 5.0)
     ros.send_goal(900.0, 100.0)
     ros.wait_status(lambda s: s['state'] == 'planning' and s['goal_id'] == 1)
-    time.sleep(0.3)
     result, _ = ros.call(SetParameters, f'/{NODE_NAME}/set_parameters', SetParameters.Request(
         parameters=[Parameter('max_iter', value=60).to_parameter_msg()]))
     assert result.results[0].successful
     t_second = ros.send_goal(*GOAL)
     assert wait_for(lambda: ros.paths, 3.0)
-    time.sleep(SLOW['time_budget_s'] + 0.5)          # the first plan's budget has run out
-    assert len(ros.paths) == 1, 'the preempted plan must never be published'
+    # the preempted plan's result has come back to the executor and been dropped
+    assert wait_for(lambda: node.statistics['stale_results'] == 1, SLOW['time_budget_s'] + 3.0)
+    assert node.statistics['succeeded'] == 1 and len(ros.paths) == 1, \
+        'the preempted plan must never be published'
     np.testing.assert_allclose(_points(ros.paths[0][1])[-1][:2], GOAL)
     assert ros.wait_status(lambda s: s['state'] == 'succeeded')['goal_id'] == 2
     history = [(s['state'], s['goal_id']) for s in node.recent_statuses]
@@ -490,15 +491,15 @@ def test_map_update_that_blocks_the_path_triggers_a_warm_started_replan(ros):
     # the same map again is ignored; a change away from the path keeps it (no new Path)
     count = len(node.recent_statuses)
     ros.publish_map(_map_msg(ridge))
-    time.sleep(0.3)
+    assert wait_for(lambda: node.statistics['inputs_unchanged'] == 1, 5.0)
     assert len(node.recent_statuses) == count
     since = len(ros.statuses)
     ridge[0, 39] = 50.0
     ros.publish_map(_map_msg(ridge))
     kept = ros.wait_status(lambda s: s['state'] == 'succeeded', since=since)
     assert 'still verified' in kept['reason'] and kept['trigger'] == 'map_update'
-    time.sleep(0.3)
-    assert len(ros.paths) == 2
+    # decided in the callback that would have published a Path: none was
+    assert node.statistics['succeeded'] == 2 and len(ros.paths) == 2
 
 
 def test_a_map_changed_during_a_plan_is_checked_before_the_result_is_published(ros):
@@ -508,13 +509,13 @@ def test_a_map_changed_during_a_plan_is_checked_before_the_result_is_published(r
     assert wait_for(lambda: node.inputs['map'], 5.0)
     ros.send_goal(*GOAL)
     ros.wait_status(lambda s: s['state'] == 'planning')
-    time.sleep(0.3)
     ridge = flat.copy()
     ridge[:, 18:22] = 100.0
     ros.publish_map(_map_msg(ridge))              # the running plan still uses the flat map
     assert wait_for(lambda: ros.paths, 3 * 1.0 + 1.0)
-    time.sleep(0.2)
-    assert len(ros.paths) == 1, 'only the path verified on the newest map is published'
+    ros.wait_status(lambda s: s['state'] in ('succeeded', 'failed') and s['goal_id'] == 1)
+    assert node.statistics['succeeded'] == 1 and len(ros.paths) == 1, \
+        'only the path verified on the newest map is published'
     assert verify_path(_environment(ridge), _points(ros.paths[0][1]), d_t_min=10.0).ok
     reasons = [s['reason'] for s in node.recent_statuses]
     assert any('checking the path of goal 1' in r for r in reasons)
@@ -550,13 +551,12 @@ def test_lifecycle_services_cancel_and_replan(ros):
     assert wait_for(odom_received, 5.0)
     ros.send_goal(*GOAL)
     ros.wait_status(lambda s: s['state'] == 'planning')
-    time.sleep(0.2)
     result, _ = ros.call(Trigger, f'/{NODE_NAME}/cancel', Trigger.Request())
     assert result.success and 'goal 1' in result.message
     status = ros.wait_status(lambda s: s['state'] == 'cancelled')
     assert status['code'] == 'CANCELLED'
-    time.sleep(0.2)
-    assert not ros.paths, 'a cancelled plan must not be published'
+    assert node.statistics['succeeded'] == 0 and not ros.paths, \
+        'a cancelled plan must not be published'
     result, _ = ros.call(Trigger, f'/{NODE_NAME}/cancel', Trigger.Request())
     assert not result.success and result.message == 'no plan running'
 
@@ -572,7 +572,7 @@ def test_lifecycle_services_cancel_and_replan(ros):
                     DiagnosticStatus.WARN, 3.0)
     count = len(ros.statuses)
     ros.send_goal(*GOAL)
-    time.sleep(0.5)
+    assert wait_for(lambda: node.statistics['goals_ignored'] == 1, 5.0)
     assert len(ros.paths) == 1 and len(ros.statuses) == count
     result, _ = ros.call(Trigger, f'/{NODE_NAME}/replan', Trigger.Request())
     assert not result.success and result.message == 'node is not active'

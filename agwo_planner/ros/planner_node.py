@@ -208,7 +208,7 @@ class PlannerNode(LifecycleNode):
         self._progress = None
         self._stats = {'succeeded': 0, 'failed': 0, 'cancelled': 0, 'preempted': 0,
                        'stale_results': 0, 'last_preempt_latency_ms': None,
-                       'timer_max_gap_ms': None}
+                       'timer_max_gap_ms': None, 'inputs_unchanged': 0, 'goals_ignored': 0}
         self._status = {'state': str(JobState.IDLE), 'code': '',
                         'reason': 'waiting for a goal'}
         self._history = collections.deque(maxlen=STATUS_HISTORY)
@@ -415,6 +415,7 @@ class PlannerNode(LifecycleNode):
                                    f'map rejected: {exc}; keeping the previous map')
                 return
             if mode is None:
+                self._stats['inputs_unchanged'] += 1
                 self.get_logger().debug('map unchanged')
                 return
             self.get_logger().info(
@@ -434,6 +435,7 @@ class PlannerNode(LifecycleNode):
                 self._reject_input(Code.INVALID_MAP, f'elevation rejected: {exc}')
                 return
             if not changed:
+                self._stats['inputs_unchanged'] += 1
                 self.get_logger().debug('elevation image unchanged')
                 return
             ny, nx = heights.shape
@@ -458,6 +460,7 @@ class PlannerNode(LifecycleNode):
     def _on_goal(self, msg):
         with self._lock:
             if not self._active:
+                self._stats['goals_ignored'] += 1
                 self.get_logger().warning('goal ignored: the node is not active',
                                           throttle_duration_sec=5.0)
                 return
@@ -814,7 +817,7 @@ class PlannerNode(LifecycleNode):
 
     @property
     def statistics(self):
-        """Return counters and timings (succeeded, failed, preempted, latencies)."""
+        """Return counters and timings (succeeded, failed, preempted, ignored, latencies)."""
         return dict(self._stats)
 
 
