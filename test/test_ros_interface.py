@@ -160,3 +160,31 @@ def test_a_namespaced_node_reads_the_params_file(ros, tmp_path):
         assert old.get_parameter('pop_size').value == 30
     finally:
         old.destroy_node()
+
+
+def test_node_logic_runs_without_spinning(ros):
+    """Drive the node's callbacks by hand: no executor, the worker joined, events drained."""
+    node = PlannerNode('unspun', context=ros.context, parameter_overrides=[
+        Parameter('start_x', value=START[0]), Parameter('start_y', value=START[1])])
+    try:
+        assert node.lifecycle_state == 'active'
+        node._on_map(_nav2_map())
+        assert node.terrain_inputs.versions == (1, None, None)
+        node._on_goal(_pose(GOAL))
+        node._runner.current.thread.join(30.0)
+        node._on_worker_events()                  # what the guard condition's callback does
+        assert node.status['state'] == 'succeeded' and node.status['goal_id'] == 1
+        assert node.statistics['succeeded'] == 1
+        # the GetPlan coroutine: runs up to its await, is answered by the drained result
+        request = GetPlan.Request(goal=_pose(ENCLOSED))
+        coroutine = node._on_get_plan(request, GetPlan.Response())
+        coroutine.send(None)
+        assert node.status['state'] == 'planning' and node.status['goal_id'] == 2
+        node._runner.current.thread.join(30.0)
+        node._on_worker_events()
+        with pytest.raises(StopIteration) as answered:
+            coroutine.send(None)
+        assert answered.value.value.plan.poses == []
+        assert node.status['code'] == 'NO_ROUTE' and node.status['goal_id'] == 2
+    finally:
+        node.destroy_node()
