@@ -63,7 +63,7 @@ mission_bridge:
     dem_resolution_m: 0.0
     h_min_m: 0.0
     # ... or the planner's map / elevation topics, read as the planner reads them
-    map_mode: elevation             # elevation | occupancy
+    map_mode: auto                  # auto | elevation | occupancy (the planner's reading)
     elevation_scale_m: 10.0
     elevation_offset_m: 0.0
     occupied_threshold: 65
