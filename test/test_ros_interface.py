@@ -96,9 +96,12 @@ def test_get_plan_on_a_map_server_grid_with_default_parameters(ros):
     assert done['goal_id'] == 1 and done['code'] == 'OK' and done['nav2_error_code'] == 0
     assert done['goal_source'] == 'get_plan' and done['map_mode'] == 'occupancy'
     assert done['poses'] == len(pts)
-    # the same Path went out on the plan topic
+    # the same Path went out on the plan topic; its stamp names it in the goal's status
     assert wait_for(lambda: ros.paths, 5.0)
     np.testing.assert_allclose(_points(ros.paths[-1][1]), pts)
+    stamp = ros.paths[-1][1].header.stamp
+    assert done['path_stamp'] == [stamp.sec, stamp.nanosec] == [plan.header.stamp.sec,
+                                                                plan.header.stamp.nanosec]
 
     # an enclosed goal: an empty Path, the code in the goal's status
     since = len(ros.statuses)

@@ -589,7 +589,7 @@ def _vector(v):
 
 
 def status_record(state, code, reason, *, stamp, goal=None, trigger=None, warm_start=None,
-                  outcome=None, preempted=None, goal_xyz=None):
+                  outcome=None, preempted=None, goal_xyz=None, path_stamp=None):
     """
     Return the ``~/status`` JSON object of a state change.
 
@@ -615,6 +615,9 @@ def status_record(state, code, reason, *, stamp, goal=None, trigger=None, warm_s
         The goal id this job preempted.
     goal_xyz : sequence of float, optional
         The goal position to report (default: the outcome's or the goal's).
+    path_stamp : tuple of int, optional
+        ``(sec, nanosec)`` of the published Path's header stamp: a topic client
+        matches the Path to this status (and so to its goal id) exactly.
 
     Returns
     -------
@@ -634,7 +637,8 @@ def status_record(state, code, reason, *, stamp, goal=None, trigger=None, warm_s
               'goal': _vector(goal_xyz),
               'start': _vector(None if outcome is None else outcome.start),
               'cost': None, 'runtime_s': None, 'trigger': trigger, 'warm_start': warm_start,
-              'preempted_goal_id': preempted, 'stamp': stamp}
+              'preempted_goal_id': preempted, 'stamp': stamp,
+              'path_stamp': None if path_stamp is None else [int(v) for v in path_stamp]}
     if outcome is not None:
         result = outcome.result
         if result.success and len(result.path) >= 2:

@@ -668,6 +668,9 @@ class PlannerNode(LifecycleNode):
                         terrain_changed=self._terrain.inputs is not request.terrain,
                         publish_if_safe=request.publish_if_safe)
         status = {'goal': goal, 'request': request, 'outcome': outcome}
+        if verdict.action == 'publish':
+            stamp = messages.path.header.stamp
+            status['path_stamp'] = (stamp.sec, stamp.nanosec)
         if verdict.action == 'still_safe':
             log.info(f'map update: the path of goal {goal.number} is still safe')
             self._publish_status(verdict.state, verdict.code, verdict.reason, **status)
@@ -707,12 +710,12 @@ class PlannerNode(LifecycleNode):
     # ------------------------------------------------------------------ status, diagnostics
 
     def _publish_status(self, state, code, reason, *, goal=None, request=None, outcome=None,
-                        preempted=None, trigger=None):
+                        preempted=None, trigger=None, path_stamp=None):
         status = status_record(
             state, code, reason, stamp=self.get_clock().now().nanoseconds * 1e-9, goal=goal,
             trigger=trigger if request is None else request.trigger,
             warm_start=None if request is None else request.warm_start is not None,
-            outcome=outcome, preempted=preempted)
+            outcome=outcome, preempted=preempted, path_stamp=path_stamp)
         self._status = status
         self._history.append(status)
         pub = self._pubs.get('status')
