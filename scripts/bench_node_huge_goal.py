@@ -68,7 +68,7 @@ def main(argv=None):
             Parameter('pop_size', value=20), Parameter('max_iter', value=60),
             Parameter('seed', value=3), Parameter('time_budget_s', value=10.0),
             Parameter('start_x', value=2.0 * args.cell),
-            Parameter('start_y', value=2.0 * args.cell)])
+            Parameter('start_y', value=2.0 * args.cell), Parameter('map_mode', value='elevation')])
         client = rclpy.create_node('bench_huge_goal', context=context)
         paths, finals = [], []
         arrived = threading.Event()

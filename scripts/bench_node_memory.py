@@ -120,7 +120,8 @@ def main(argv=None):
             Parameter('pop_size', value=10), Parameter('max_iter', value=30),
             Parameter('time_budget_s', value=args.budget), Parameter('seed', value=1),
             Parameter('start_x', value=0.05 * extent), Parameter('start_y', value=0.05 * extent),
-            Parameter('replan_on_map_update', value=False)])
+            Parameter('replan_on_map_update', value=False),
+            Parameter('map_mode', value='elevation')])
         client = rclpy.create_node('bench_node_memory', context=context)
         finals = []
         changed = threading.Condition()
@@ -147,7 +148,7 @@ def main(argv=None):
             codes = collections.Counter()
             times = []
             for k in range(args.goals):
-                version = node._input_version
+                version = node.terrain_inputs.versions
                 change = k % args.goals_per_map == 0
                 if change:
                     map_pub.publish(maps[(k // args.goals_per_map) % args.maps])
@@ -155,7 +156,7 @@ def main(argv=None):
                 # a map equal to the held one is ignored, so wait only when it changes
                 if change and (args.maps > 1 or k == 0):
                     limit = time.monotonic() + args.timeout
-                    while node._input_version == version:
+                    while node.terrain_inputs.versions == version:
                         if time.monotonic() > limit:
                             raise RuntimeError(f'map {k % args.maps} was not taken: '
                                                f'{node.status}')
