@@ -85,6 +85,8 @@ def test_a_nav2_occupancy_map_plans_at_metre_scale_with_default_parameters():
     assert verify_path(_truth(outcome.ceiling), pts, d_t_min=2.0).ok
     length = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
     assert 80.0 < length < 120.0 and len(pts) < 400               # around the block
+    print(f'\nnav2 map, default parameters: {length:.1f} m, {len(pts)} poses, z '
+          f'{pts[:, 2].min():.2f}..{pts[:, 2].max():.2f} m, plan {result.runtime_s:.2f} s')
 
 
 def test_an_enclosed_goal_answers_no_route_with_the_nav2_code():
