@@ -31,8 +31,9 @@ import math
 
 # The occupancy -> terrain conversion is pure (agwo_planner.env.occupancy); its names stay
 # importable from here for the nodes.
-from agwo_planner.env.occupancy import (add_walls, fuse, MAP_MODES, TerrainSource,  # noqa: F401
-                                        UNKNOWN, values_to_terrain, wall_height)
+from agwo_planner.env.occupancy import (add_walls, fuse, MAP_MODES,  # noqa: F401
+                                        resolve_map_mode, TerrainSource, UNKNOWN,
+                                        values_to_terrain, wall_height)
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
