@@ -1,12 +1,15 @@
 # Parameters of the MAVLink mission bridge (executable mission_bridge, node name mission_bridge).
 #   ros2 run agwo_planner mission_bridge --ros-args --params-file config/mission_bridge.yaml
+# Keyed on /** so that it applies whatever the node's name and namespace (-r __ns:=/uav1).
 # Every parameter is declared with a description and range (ros2 param describe ...).
 # Floats must be written with a decimal point (10.0, not 10): ROS parameters are typed.
 # The terrain and verification parameters have the planner's names and meaning: give the
 # bridge the same terrain as the planner (scenario_path / dem_path, or the map topic).
-mission_bridge:
+/**:
   ros__parameters:
     # --- behaviour
+    autostart: true                 # configure and activate at start-up (false: a lifecycle
+                                    # manager drives it)
     auto_upload: false              # true: upload every verified plan; false: on ~/upload only
     allow_unverified: false         # upload without any terrain to verify against (warns)
     planner_status_topic: /agwo_planner/status   # '' = do not check the planner status
@@ -63,7 +66,9 @@ mission_bridge:
     dem_resolution_m: 0.0
     h_min_m: 0.0
     # ... or the planner's map / elevation topics, read as the planner reads them
-    map_mode: elevation             # elevation | occupancy
+    map_mode: auto                  # auto (occupancy if every known cell is 0 or >= threshold;
+                                    # then d_t_min, d_t_max from the map size, as the planner)
+                                    # | elevation | occupancy
     elevation_scale_m: 10.0
     elevation_offset_m: 0.0
     occupied_threshold: 65
@@ -92,7 +97,7 @@ mission_bridge:
     fuel_weight: 1.0                # eq. 4 weights (mission cost vs the Path's)
     threat_weight: 10.0
     fuel_per_km: 1.0
-    algorithm: agwo3                # planner settings of the return path (end_action return)
+    algorithm: agwo2r               # planner settings of the return path (end_action return)
     pop_size: 30
     max_iter: 500
     seed: -1                        # -1 = drawn per return plan (a scenario sets its own)

@@ -1,14 +1,15 @@
 # Copyright 2026 agwo_planner contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-The mission bridge node with real rclpy against MAVSDK's MissionRawServer and scripted peers.
+End-to-end smoke tests of the mission bridge node with real rclpy and scripted peers.
 
 Each test gets a private rclpy Context on a ROS domain reserved with domain_coordinator
 (discovery limited to localhost); the bridge and a client node spin in their own
 MultiThreadedExecutors on threads, torn down in the order of test_ros_node.py.  The
-autopilots listen on UDP loopback.  The planned paths come from ``plan()`` on a small
-scenario that the bridge also loads (``scenario_path``), and the expected missions from
-the pure ``build_mission`` with the planner's own verifier.
+autopilots listen on UDP loopback.  The job logic itself (gate, build, verification,
+upload decision, the upload over a link) is unit-tested without a node in
+test_bridge_logic.py; these tests check that the node wires it up.  They wait on
+events (statuses, counters), never sleep and then assert that nothing happened.
 """
 
 import json
@@ -20,18 +21,14 @@ import sys
 import threading
 import time
 
-from agwo_planner.env.scenario import load_scenario
-from agwo_planner.mavlink.flight import build_verified, FlightModel
-from agwo_planner.mavlink.geodesy import geodetic_to_map_xy, GeoPoint
 from agwo_planner.mavlink.items import (MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT,
                                         MAV_MISSION_DENIED, MAV_MISSION_OPERATION_CANCELLED)
 from agwo_planner.mavlink.thinning import path_deviation
-from agwo_planner.planning.cost import Limits
-from agwo_planner.planning.planner import plan, PlannerConfig
-from agwo_planner.planning.verify import verify_polyline
-from agwo_planner.ros.conversions import heights_to_occupancy_grid, path_to_msg
+from agwo_planner.ros.conversions import (array_to_image, heights_to_occupancy_grid,
+                                          path_to_msg)
 from agwo_planner.ros.mission_bridge_node import (LATCHED, MissionBridgeNode, NO_TERRAIN,
                                                   NODE_NAME, SPECS)
+from bridge_world import FAST_LINK, ORIGIN, World
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import domain_coordinator
 from mavlink_testkit import FakeAutopilot, home_near, NO_HOME
@@ -44,6 +41,7 @@ from rclpy.context import Context
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Image
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 import yaml
@@ -59,66 +57,6 @@ pytestmark = pytest.mark.timeout(60)
 ROOT = FilePath(__file__).resolve().parents[1]
 STATUS = f'/{NODE_NAME}/status'
 DIAG_NAME = f'{NODE_NAME}: mission'
-ORIGIN = (-35.363262, 149.165237, 584.0)
-# A 2 x 1.5 km synthetic map (50 m cells, ground 100-180 m) with a 260 m threat peak on the
-# straight line from the start to the goal.
-SCENARIO = f"""
-name: bridge_test
-terrain: {{type: synthetic, size: [2000, 1500], cell: 50, seed: 3, relief_m: 80, base_m: 100}}
-origin: [{ORIGIN[0]}, {ORIGIN[1]}, {ORIGIN[2]}]
-peaks:
-  - {{x: 1000, y: 750, height: 260, sigma_x: 150, sigma_y: 150}}
-start: [100, 700, 200]
-goal: [1900, 800, 200]
-d_t_min: 10
-d_t_max: 100
-optimizer: {{pop_size: 20, max_iter: 60, seed: 1}}
-"""
-# Short protocol timeouts for the scripted peers (they re-request every 0.1 s).
-FAST_LINK = {'timeout_s': 0.2, 'item_timeout_s': 0.25, 'download_item_timeout_s': 0.1,
-             'retries': 3, 'attempts': 2, 'heartbeat_timeout_s': 3.0}
-
-
-class World:
-    """The scenario file, its environment, two planned paths and an unsafe one."""
-
-    def __init__(self, folder):
-        self.scenario_path = str(folder / 'bridge_test.yaml')
-        FilePath(self.scenario_path).write_text(SCENARIO)
-        self.scenario = load_scenario(self.scenario_path)
-        self.env = self.scenario.environment
-        config = PlannerConfig.from_dict(self.scenario.planner_options)
-        first = plan(self.env, self.scenario.start, self.scenario.goal, config)
-        second = plan(self.env, self.scenario.start, (1900.0, 300.0, 200.0),
-                      config.replace(seed=2))
-        assert first.success and second.success, (first.reason, second.reason)
-        self.path, self.other_path = first.path, second.path
-        # the straight line at 200 m runs through the 260 m peak
-        self.unsafe_path = np.linspace(self.scenario.start, self.scenario.goal, 60)
-        # the vehicle stands at the start, on the ground (its HOME_POSITION, AMSL)
-        x, y = self.path[0, :2]
-        lat_e7, lon_e7, alt = home_near(ORIGIN, east_m=x, north_m=y,
-                                        up_m=float(self.env.dem.height(x, y)))
-        self.home = (lat_e7, lon_e7, round(alt * 1000.0) / 1000.0)     # HOME_POSITION has mm
-        self.model = FlightModel(self.env, d_t_min=self.scenario.d_t_min,
-                                 d_t_max=self.scenario.d_t_max,
-                                 limits=Limits(**self.scenario.limits))
-
-    def is_safe(self, points):
-        report = verify_polyline(self.env, points, d_t_min=self.scenario.d_t_min,
-                                 limits=Limits(**self.scenario.limits))
-        return report.ok, report.reason
-
-    def mission(self, path=None, home=None, **kwargs):
-        """Return the mission the bridge must upload to a vehicle with ``home``."""
-        path = self.path if path is None else path
-        lat_e7, lon_e7, alt = self.home if home is None else home
-        lat, lon = lat_e7 * 1e-7, lon_e7 * 1e-7
-        return build_verified(
-            path, self.model, GeoPoint(*ORIGIN),
-            home_xy=geodetic_to_map_xy(lat, lon, ORIGIN), home_alt_m=alt,
-            home_latlon=(lat, lon), **{'autopilot': 'ardupilot', 'end_action': 'land',
-                                       **kwargs}).mission
 
 
 @pytest.fixture(scope='module')
@@ -187,8 +125,9 @@ class Harness:
 
     def publish(self, path, frame_id='map'):
         t0 = time.monotonic()
-        self.plan_pub.publish(path_to_msg(path, frame_id=frame_id,
-                                          stamp=self.client.get_clock().now().to_msg()))
+        stamp = self.client.get_clock().now().to_msg()
+        self.last_stamp_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        self.plan_pub.publish(path_to_msg(path, frame_id=frame_id, stamp=stamp))
         return t0
 
     def log(self, after=0.0):
@@ -369,7 +308,7 @@ def test_upload_service_when_auto_upload_is_false(ros, world, peers):
     peer = peers(ardupilot=False)
     params = _bridge_params(world, peer.port, auto_upload=False, autopilot='px4',
                             end_action='land', **FAST_LINK)
-    ros.start_bridge(params)
+    bridge = ros.start_bridge(params)
     expected = world.mission(world.other_path, autopilot='px4', end_action='land')
     result, _ = ros.call(f'/{NODE_NAME}/upload')
     assert not result.success and result.message == 'nothing to upload: no plan received'
@@ -380,8 +319,9 @@ def test_upload_service_when_auto_upload_is_false(ros, world, peers):
     # built and verified with the start as home, before any vehicle is heard
     assert ready['items'] == len(expected.items) and 'call ~/upload' in ready['reason']
     assert ready['verification']['home_source'].startswith('origin.alt + the terrain')
-    time.sleep(0.3)
-    assert peer.uploads == 0, 'auto_upload false must not upload'
+    # 'idle' is published when the job has ended: nothing was sent, nothing is running
+    assert not _counts(peer) and peer.uploads == 0, 'auto_upload false must not upload'
+    assert bridge.statistics['uploads'] == 0
     t0 = time.monotonic()
     result, elapsed = ros.call(f'/{NODE_NAME}/upload')
     assert result.success and result.message == (
@@ -412,7 +352,7 @@ def test_unsafe_path_is_refused_and_nothing_is_sent(ros, world, peers):
     assert failed['verified'] is False and failed['items'] == 0
     result, _ = ros.call(f'/{NODE_NAME}/upload')
     assert not result.success and result.message.startswith('not verified: ')
-    time.sleep(0.3)
+    # 'failed' is published when the job has ended: nothing reached the vehicle
     assert not _counts(peer), 'nothing may reach the vehicle'
     assert not [s for _, s in ros.statuses if s['state'] in ('uploading', 'uploaded')]
     # a plan in another frame is refused too
@@ -429,8 +369,7 @@ def test_without_terrain_it_refuses_unless_allow_unverified(ros, world, peers):
                                **FAST_LINK})
     t0 = ros.publish(world.path)
     assert ros.wait_state('failed', t0)['reason'] == NO_TERRAIN
-    time.sleep(0.2)
-    assert not _counts(peer)
+    assert not _counts(peer)                      # the job has ended without any transfer
     assert ros.set_remote('allow_unverified', True).successful
     t0 = ros.publish(world.path)
     done = ros.wait_state('uploaded', t0)
@@ -456,7 +395,9 @@ def test_map_topic_terrain_verifies_and_its_blocked_cells_refuse(ros, world, pee
                                'auto_upload': True, 'origin.lat': ORIGIN[0],
                                'origin.lon': ORIGIN[1], 'origin.alt': ORIGIN[2],
                                'elevation_scale_m': scale, 'elevation_offset_m': offset,
-                               **FAST_LINK})
+                               # no return path: the planner's search under a time budget
+                               # would make the outcome depend on the machine's load
+                               'end_action': 'land', **FAST_LINK})
     map_pub = ros.client.create_publisher(OccupancyGrid, 'map', LATCHED)
 
     def publish_map(blocked=None):
@@ -468,6 +409,14 @@ def test_map_topic_terrain_verifies_and_its_blocked_cells_refuse(ros, world, pee
         assert wait_for(lambda: bridge.inputs['terrain_version'] > version, 5.0)
 
     publish_map()
+    # an elevation image whose size is not the map's is refused, as the planner refuses it
+    elevation_pub = ros.client.create_publisher(Image, 'elevation', LATCHED)
+    t0 = time.monotonic()
+    elevation_pub.publish(array_to_image(np.full((10, 10), 150.0, dtype=np.float32)))
+    refused = ros.wait_status(lambda s: s['reason'].startswith('elevation rejected'), t0)
+    ny, nx = terrain.shape
+    assert f'elevation image is 10 x 10 but the map is {nx} x {ny}' in refused['reason']
+    assert not bridge.inputs['elevation']
     t0 = ros.publish(world.path)
     done = ros.wait_state('uploaded', t0)
     assert done['verified'] is True and peer.mission == list(bridge.mission.items)
@@ -539,12 +488,14 @@ def test_a_new_plan_mid_upload_cancels_it_and_cancel_service(ros, world, peers):
     result, _ = ros.call(f'/{NODE_NAME}/upload')
     assert result.success
     assert wait_for(lambda: peer.events.count(('request', len(second.items) - 1)) >= 2, 5.0)
+    stale = bridge.statistics['stale_results']
     result, _ = ros.call(f'/{NODE_NAME}/cancel')
     assert result.success and result.message == 'cancelling plan 2'
     assert ros.wait_state('cancelled', t0)['reason'] == 'cancelled by ~/cancel'
     assert wait_for(lambda: MAV_MISSION_OPERATION_CANCELLED in peer.gcs_acks[acks:], 2.0)
     assert peer.uploads == 1 and bridge.status['state'] == 'cancelled'
-    time.sleep(0.3)
+    # the cancelled worker's own result arrives later and is dropped, not published
+    assert wait_for(lambda: bridge.statistics['stale_results'] > stale, 5.0)
     assert bridge.status['state'] == 'cancelled', 'a cancelled upload must stay cancelled'
     print(f'\nnew plan -> plan 2 uploaded in '
           f'{(ros.arrival("uploaded", 2, t_new) - t_new) * 1e3:.0f} ms '
@@ -556,9 +507,9 @@ def test_planner_status_gate(ros, world, peers):
     bridge = ros.start_bridge(_bridge_params(world, peer.port, planner_status_timeout_s=1.5,
                                              **FAST_LINK))
 
-    def succeeded(path, goal_id):
+    def succeeded(path, goal_id, stamp_ns):
         return {'state': 'succeeded', 'code': 'OK', 'reason': '', 'goal_id': goal_id,
-                'start': path[0].tolist(), 'goal': path[-1].tolist(), 'poses': len(path)}
+                'path_stamp_ns': stamp_ns, 'poses': len(path)}
 
     ros.planner_status(state='idle', code='', reason='active, waiting for a goal')
     assert wait_for(lambda: bridge.inputs['planner_statuses'] == 1, 5.0)
@@ -566,26 +517,36 @@ def test_planner_status_gate(ros, world, peers):
     t0 = ros.publish(world.path)
     waiting = ros.wait_state('building', t0)
     assert waiting['reason'] == 'waiting for the planner status'
-    time.sleep(0.2)
+    # a status that does not end a goal is taken and does not decide
+    ros.planner_status(state='planning', code='', reason='goal: planning goal 1', goal_id=1)
+    assert wait_for(lambda: bridge.inputs['planner_statuses'] == 2, 5.0)
     assert bridge.status['state'] == 'building' and not _counts(peer)
-    ros.planner_status(**succeeded(world.path, 1))
+    # a succeeded status naming another Path (stamp) does not describe this one either
+    ros.planner_status(**succeeded(world.path, 7, ros.last_stamp_ns + 1))
+    refused = ros.wait_state('failed', t0)
+    assert "the planner status after this path is 'succeeded'" in refused['reason']
+    assert 'goal 7' in refused['reason'] and not _counts(peer)
+    t0 = ros.publish(world.path)
+    ros.wait_state('building', t0)
+    ros.planner_status(**succeeded(world.path, 1, ros.last_stamp_ns))
     done = ros.wait_state('uploaded', t0)
     assert done['note'] == 'planner status succeeded (goal 1)' and peer.uploads == 1
+    assert done['goal_id'] == 1
     # a Path followed by a status that is not its success is refused
     t0 = ros.publish(world.other_path)
     ros.wait_state('building', t0)
     ros.planner_status(state='failed', code='NO_SAFE_PATH', reason='no safe path found',
                        goal_id=2)
     refused = ros.wait_state('failed', t0)
-    assert "the planner status after this path is 'failed' (no safe path found)" in \
+    assert "the planner status after this path is 'failed' (no safe path found, goal 2)" in \
         refused['reason']
     # a Path no status describes is refused after planner_status_timeout_s
     shifted = world.path + [0.0, 0.0, 5.0]
     assert world.is_safe(shifted)[0]
     t0 = ros.publish(shifted)
     refused = ros.wait_state('failed', t0)
-    waited = ros.arrival('failed', 3, t0) - t0
-    assert 'no planner status describes this path within 1.5 s' in refused['reason']
+    waited = ros.arrival('failed', 4, t0) - t0
+    assert 'no planner status names this path within 1.5 s' in refused['reason']
     assert waited > 1.4                               # it waited for the planner status
     assert peer.uploads == 1 and len(_counts(peer)) == 1
 
@@ -630,7 +591,7 @@ def test_rtl_with_the_vehicle_return_altitude_is_refused_through_the_peak(ros, w
 
 def test_parameters_are_declared_once_and_invalid_changes_are_rejected(ros, world):
     params_file = ROOT / 'config' / 'mission_bridge.yaml'
-    values = yaml.safe_load(params_file.read_text())[NODE_NAME]['ros__parameters']
+    values = yaml.safe_load(params_file.read_text())['/**']['ros__parameters']
 
     def flat(tree, prefix=''):
         for key, value in tree.items():
