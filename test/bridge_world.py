@@ -10,6 +10,7 @@ with the planner's own verifier.
 """
 
 from pathlib import Path as FilePath
+import time
 
 from agwo_planner.env.scenario import load_scenario
 from agwo_planner.mavlink.flight import build_verified, FlightModel
@@ -17,7 +18,7 @@ from agwo_planner.mavlink.geodesy import geodetic_to_map_xy, GeoPoint
 from agwo_planner.planning.cost import Limits
 from agwo_planner.planning.planner import plan, PlannerConfig
 from agwo_planner.planning.verify import verify_polyline
-from mavlink_testkit import home_near
+from mavlink_testkit import FakeAutopilot, home_near
 import numpy as np
 
 ORIGIN = (-35.363262, 149.165237, 584.0)
@@ -119,3 +120,73 @@ class World:
             home_xy=geodetic_to_map_xy(lat, lon, ORIGIN), home_alt_m=alt,
             home_latlon=(lat, lon), **{'autopilot': 'ardupilot', 'end_action': 'land',
                                        **kwargs}).mission
+
+
+class Peers:
+    """
+    Start scripted autopilots (mavlink_testkit.FakeAutopilot) standing at a home.
+
+    Parameters
+    ----------
+    home : tuple
+        The vehicles' default ``(lat_e7, lon_e7, alt_m)`` HOME_POSITION.
+
+    """
+
+    def __init__(self, home):
+        self.home = home
+        self.started = []
+
+    def __call__(self, **kwargs):
+        """
+        Start one autopilot on a free UDP port and return it.
+
+        Parameters
+        ----------
+        **kwargs
+            FakeAutopilot keywords (faults, ``home`` ...).
+
+        Returns
+        -------
+        FakeAutopilot
+            The running peer.
+
+        """
+        # re-request slower than the client answers even on a loaded machine, so that no
+        # duplicate item races the final ACK (duplicates are tested in test_mavlink_*)
+        kwargs.setdefault('rerequest_s', 0.6)
+        kwargs.setdefault('home', self.home)
+        peer = FakeAutopilot(**kwargs)
+        peer.start()
+        self.started.append(peer)
+        return peer
+
+    def close(self):
+        """Stop every autopilot started."""
+        for peer in self.started:
+            peer.close()
+
+
+def wait_for(predicate, timeout):
+    """
+    Wait until ``predicate()`` holds (an event seen by another thread) or the timeout.
+
+    Parameters
+    ----------
+    predicate : callable
+        The condition.
+    timeout : float
+        Seconds.
+
+    Returns
+    -------
+    bool
+        Whether it held.
+
+    """
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.005)
+    return bool(predicate())

@@ -22,16 +22,15 @@ import threading
 import time
 
 from agwo_planner.mavlink.items import (MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT,
-                                        MAV_MISSION_DENIED, MAV_MISSION_OPERATION_CANCELLED)
+                                        MAV_MISSION_OPERATION_CANCELLED)
 from agwo_planner.mavlink.thinning import path_deviation
 from agwo_planner.ros.conversions import (array_to_image, heights_to_occupancy_grid,
                                           path_to_msg)
 from agwo_planner.ros.mission_bridge_node import (LATCHED, MissionBridgeNode, NO_TERRAIN,
                                                   NODE_NAME, SPECS)
-from bridge_world import FAST_LINK, ORIGIN, World
+from bridge_world import FAST_LINK, ORIGIN, Peers, wait_for, World
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import domain_coordinator
-from mavlink_testkit import FakeAutopilot, home_near, NO_HOME
 from nav_msgs.msg import OccupancyGrid, Path
 import numpy as np
 import pytest
@@ -196,15 +195,6 @@ class Harness:
             assert not thread.is_alive()
 
 
-def wait_for(predicate, timeout):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.005)
-    return bool(predicate())
-
-
 @pytest.fixture
 def ros():
     with domain_coordinator.domain_id() as domain:
@@ -221,21 +211,9 @@ def ros():
 
 @pytest.fixture
 def peers(world):
-    started = []
-
-    def start(**kwargs):
-        # re-request slower than the client answers even on a loaded machine, so that no
-        # duplicate item races the final ACK (duplicates are tested in test_mavlink_*)
-        kwargs.setdefault('rerequest_s', 0.6)
-        kwargs.setdefault('home', world.home)           # the vehicle stands at the start
-        peer = FakeAutopilot(**kwargs)
-        peer.start()
-        started.append(peer)
-        return peer
-
-    yield start
-    for peer in started:
-        peer.close()
+    started = Peers(world.home)
+    yield started
+    started.close()
 
 
 def _bridge_params(world, port, **extra):
@@ -433,24 +411,20 @@ def test_map_topic_terrain_verifies_and_its_blocked_cells_refuse(ros, world, pee
     assert peer.uploads == 1
 
 
-@pytest.mark.parametrize('fault, result_name', [
-    ({'never_ack': True}, 'TIMEOUT'),
-    ({'count_result': MAV_MISSION_DENIED}, 'MAV_MISSION_DENIED'),
-])
-def test_a_failing_peer_is_reported_with_the_result_never_as_uploaded(ros, world, peers,
-                                                                      fault, result_name):
-    peer = peers(**fault)
+def test_a_failing_peer_is_reported_with_the_result_never_as_uploaded(ros, world, peers):
+    # (the other results are mapped by bridge_logic.outcome, unit-tested)
+    result_name = 'TIMEOUT'
+    peer = peers(never_ack=True)
     ros.start_bridge(_bridge_params(world, peer.port, **FAST_LINK))
     t0 = ros.publish(world.path)
     failed = ros.wait_state('failed', t0)
     assert failed['result_name'] == result_name and failed['phase'] == 'upload'
     assert f'upload failed ({result_name})' in failed['reason']
-    if result_name == 'TIMEOUT':
-        assert failed['seq'] == len(world.mission().items) - 1     # waited for the last ACK
-        # every attempt restarted with MISSION_COUNT (a slow first request may add a re-sent
-        # COUNT within an attempt)
-        assert FAST_LINK['attempts'] <= len(_counts(peer)) <= \
-            FAST_LINK['attempts'] * (FAST_LINK['retries'] + 1)
+    assert failed['seq'] == len(world.mission().items) - 1         # waited for the last ACK
+    # every attempt restarted with MISSION_COUNT (a slow first request may add a re-sent
+    # COUNT within an attempt)
+    assert FAST_LINK['attempts'] <= len(_counts(peer)) <= \
+        FAST_LINK['attempts'] * (FAST_LINK['retries'] + 1)
     assert peer.uploads == 0
     assert not [s for _, s in ros.statuses if s['state'] == 'uploaded']
     assert wait_for(lambda: any(s.level == DiagnosticStatus.ERROR and
@@ -551,44 +525,6 @@ def test_planner_status_gate(ros, world, peers):
     assert peer.uploads == 1 and len(_counts(peer)) == 1
 
 
-def test_vehicle_home_far_from_the_start_is_refused_and_default_return(ros, world, peers):
-    peer = peers(home=home_near(ORIGIN, east_m=world.path[0, 0] + 10000.0,
-                                north_m=world.path[0, 1]))
-    params = _bridge_params(world, peer.port, **FAST_LINK)
-    del params['end_action']                          # the default: a verified return path
-    ros.start_bridge(params)
-    t0 = ros.publish(world.path)
-    failed = ros.wait_state('failed', t0)
-    assert 'home is 1000' in failed['reason'] or 'home is 9999' in failed['reason']
-    assert '(limit 10 m)' in failed['reason'] and peer.uploads == 0 and not _counts(peer)
-    # the mission built before the vehicle was heard had a verified return segment
-    built = [s for s in ros.log(t0) if s['state'] == 'uploading' and s['verification']]
-    assert built and built[0]['end_action'] == 'return'
-    check = built[0]['verification']
-    assert check['return_fidelity']['max_deviation_h_m'] <= 10.0
-    assert [leg['name'] for leg in check['flight']] == ['takeoff', 'first leg', 'mission',
-                                                        'return', 'landing']
-
-
-def test_a_vehicle_without_home_gets_nothing(ros, world, peers):
-    peer = peers(home=NO_HOME)                          # ArduPilot before its first fix
-    ros.start_bridge(_bridge_params(world, peer.port, **FAST_LINK))
-    t0 = ros.publish(world.path)
-    failed = ros.wait_state('failed', t0)
-    assert 'the vehicle reports no home position yet' in failed['reason']
-    assert failed['verified'] is False and not _counts(peer) and peer.uploads == 0
-
-
-def test_rtl_with_the_vehicle_return_altitude_is_refused_through_the_peak(ros, world, peers):
-    peer = peers(params={'RTL_ALT': 1000})              # 10 m: home at 200 m through 260 m
-    ros.start_bridge(_bridge_params(world, peer.port, end_action='rtl', rtl_alt_m=200.0,
-                                    **FAST_LINK))
-    t0 = ros.publish(world.path)
-    failed = ros.wait_state('failed', t0)
-    assert 'end action rtl refused: rtl leg: TERRAIN_CLEARANCE' in failed['reason']
-    assert failed['verification']['rtl_alt_m'] == 10.0 and peer.uploads == 0
-
-
 def test_parameters_are_declared_once_and_invalid_changes_are_rejected(ros, world):
     params_file = ROOT / 'config' / 'mission_bridge.yaml'
     values = yaml.safe_load(params_file.read_text())['/**']['ros__parameters']
@@ -640,6 +576,23 @@ def test_parameters_are_declared_once_and_invalid_changes_are_rejected(ros, worl
         assert bad.status['state'] == 'failed'
     finally:
         bad.destroy_node()
+
+
+def test_the_params_file_applies_in_any_namespace(ros, world, tmp_path):
+    # the file keys on /**: a bridge in namespace /uav1 (-r __ns:=/uav1) reads it too
+    text = (ROOT / 'config' / 'mission_bridge.yaml').read_text()
+    assert text.count('    auto_upload: false ') == 1
+    params_file = tmp_path / 'bridge.yaml'
+    text = text.replace('    auto_upload: false ', '    auto_upload: true  ')
+    params_file.write_text(text.replace("    scenario_path: ''",
+                                        f'    scenario_path: {world.scenario_path}'))
+    bridge = MissionBridgeNode(context=ros.context, cli_args=[
+        '--ros-args', '-r', '__ns:=/uav1', '--params-file', str(params_file)])
+    ros.bridges.append(bridge)
+    assert bridge.get_namespace() == '/uav1'
+    assert bridge.get_parameter('auto_upload').value is True
+    assert bridge.configure_error == '' and bridge.lifecycle_state == 'active'
+    assert bridge.inputs['file']                    # the scenario named in the file is loaded
 
 
 def _bridge_command():
