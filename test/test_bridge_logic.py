@@ -57,7 +57,7 @@ def _settings(world, **values):
     return settings_from_values({**base, **values})
 
 
-def _plan(path, number=1, stamp_ns=123456789, status_index=0):
+def _plan(path, number=1, stamp_ns=1_797_376_584_521_802_284, status_index=0):
     return Plan(number, np.asarray(path, dtype=float), stamp_ns, time.monotonic(), status_index)
 
 
@@ -115,7 +115,8 @@ def test_invalid_settings_name_the_parameter(values, reason):
 
 def _succeeded(plan, goal_id=4, **extra):
     return {'state': 'succeeded', 'code': 'OK', 'reason': '', 'goal_id': goal_id,
-            'poses': len(plan.path), 'path_stamp_ns': plan.stamp_ns, **extra}
+            'poses': len(plan.path), 'path_stamp': list(divmod(plan.stamp_ns, 10 ** 9)),
+            **extra}
 
 
 def test_planner_status_names_the_path_by_its_stamp():
@@ -132,7 +133,7 @@ def test_planner_status_names_the_path_by_its_stamp():
     assert logic.planner_verdict(plan, [], False) == logic.Verdict(
         'ok', 'planner status not available')
     # the next terminal status names another Path: refused
-    other = _succeeded(plan, goal_id=5, path_stamp_ns=plan.stamp_ns + 1)
+    other = _succeeded(plan, goal_id=5, path_stamp=list(divmod(plan.stamp_ns + 1, 10 ** 9)))
     refused = logic.planner_verdict(plan, [idle, (2, other)], True)
     assert refused.kind == 'refuse' and "is 'succeeded'" in refused.text
     assert 'goal 5' in refused.text

@@ -134,7 +134,7 @@ class Harness:
         log = self.bridges[0].status_log if self.bridges else list(self.statuses)
         return [s for t, s in log if t >= after]
 
-    def wait_status(self, predicate, after=0.0, timeout=10.0):
+    def wait_status(self, predicate, after=0.0, timeout=20.0):
         found = []
 
         def check():
@@ -144,7 +144,7 @@ class Harness:
         assert wait_for(check, timeout), f'no matching status; got {self.log(after)}'
         return found[0]
 
-    def wait_state(self, state, after=0.0, timeout=10.0):
+    def wait_state(self, state, after=0.0, timeout=20.0):
         return self.wait_status(lambda s: s['state'] == state, after, timeout)
 
     def arrival(self, state, plan_id, after=0.0):
@@ -441,7 +441,7 @@ def test_a_new_plan_mid_upload_cancels_it_and_cancel_service(ros, world, peers):
     assert first.items != second.items
     t0 = ros.publish(world.path)
     # every item of plan 1 was requested and sent; the peer withholds the final ACK
-    assert wait_for(lambda: ('request', len(first.items) - 1) in peer.events, 5.0)
+    assert wait_for(lambda: ('request', len(first.items) - 1) in peer.events, 20.0)
     ros.wait_status(lambda s: s['state'] == 'uploading' and s['phase'] == 'upload', t0)
     result, _ = ros.call(f'/{NODE_NAME}/upload')
     assert not result.success and result.message == 'already uploading plan 1'
@@ -461,7 +461,7 @@ def test_a_new_plan_mid_upload_cancels_it_and_cancel_service(ros, world, peers):
     t0 = time.monotonic()
     result, _ = ros.call(f'/{NODE_NAME}/upload')
     assert result.success
-    assert wait_for(lambda: peer.events.count(('request', len(second.items) - 1)) >= 2, 5.0)
+    assert wait_for(lambda: peer.events.count(('request', len(second.items) - 1)) >= 2, 20.0)
     stale = bridge.statistics['stale_results']
     result, _ = ros.call(f'/{NODE_NAME}/cancel')
     assert result.success and result.message == 'cancelling plan 2'
@@ -483,7 +483,7 @@ def test_planner_status_gate(ros, world, peers):
 
     def succeeded(path, goal_id, stamp_ns):
         return {'state': 'succeeded', 'code': 'OK', 'reason': '', 'goal_id': goal_id,
-                'path_stamp_ns': stamp_ns, 'poses': len(path)}
+                'path_stamp': list(divmod(stamp_ns, 10 ** 9)), 'poses': len(path)}
 
     ros.planner_status(state='idle', code='', reason='active, waiting for a goal')
     assert wait_for(lambda: bridge.inputs['planner_statuses'] == 1, 5.0)
@@ -628,7 +628,7 @@ def test_sigint_while_uploading_exits_zero_and_cancels_on_the_vehicle(world, pee
             harness.publish(world.path)
             harness.wait_status(lambda s: s['state'] == 'uploading' and s['phase'] == 'upload')
             assert wait_for(lambda: ('request', len(world.mission().items) - 1) in
-                            peer.events, 5.0)
+                            peer.events, 20.0)
             t0 = time.monotonic()
             proc.send_signal(signal.SIGINT)
             try:

@@ -187,9 +187,11 @@ def _describes(status, plan):
     """Return True when a planner status is the succeeded status of ``plan``."""
     if status.get('state') != JobState.SUCCEEDED or status.get('poses') != len(plan.path):
         return False
-    stamp = status.get('path_stamp_ns')
+    stamp = status.get('path_stamp')                # [sec, nanosec] of the Path's header
     if stamp is not None:
-        return isinstance(stamp, int) and stamp == plan.stamp_ns
+        return (isinstance(stamp, list) and len(stamp) == 2
+                and all(isinstance(v, int) for v in stamp)
+                and stamp[0] * 1_000_000_000 + stamp[1] == plan.stamp_ns)
     # a planner whose status does not name its Path: the same end points, exactly (JSON
     # numbers round-trip float64 exactly; the Path carries float64 positions)
     try:
@@ -206,10 +208,10 @@ def planner_verdict(plan, statuses, available):
     Decide whether a Path is a verified planner output.
 
     A Path is used once the planner's ``succeeded`` status names it: the same number
-    of poses and its ``path_stamp_ns`` is the Path's header stamp (a status without
-    that field must have exactly the Path's first and last pose as ``start`` and
-    ``goal``); the first terminal status after the Path that does not name it refuses
-    it (the planner publishes a Path and then its status).
+    of poses and its ``path_stamp`` (``[sec, nanosec]``) is the Path's header stamp (a
+    status without that field must have exactly the Path's first and last pose as
+    ``start`` and ``goal``); the first terminal status after the Path that does not
+    name it refuses it (the planner publishes a Path and then its status).
 
     Parameters
     ----------

@@ -27,7 +27,7 @@ start (unless ``allow_home_offset``) or a failed check refuses the upload.  With
 terrain the bridge refuses (``'no terrain to verify against'``) unless
 ``allow_unverified`` (then nothing around the mission is verified either).  When the
 planner's status topic has a publisher (or a status was received), a Path is only
-used once the planner's ``succeeded`` status names it (its ``path_stamp_ns`` is the
+used once the planner's ``succeeded`` status names it (its ``path_stamp`` is the
 Path's header stamp); a terminal planner status that does not, or none within
 ``planner_status_timeout_s``, refuses it.
 
@@ -82,21 +82,27 @@ __all__ = ['LATCHED', 'MissionBridgeNode', 'NO_TERRAIN', 'NODE_NAME', 'SPECS', '
 
 #: Default node name.
 NODE_NAME = 'mission_bridge'
-#: How long shutdown waits for a worker thread to notice its cancel event.
-JOIN_TIMEOUT_S = 5.0
 #: Planner statuses kept to match Paths against.
 PLANNER_HISTORY = 32
 #: Statuses kept in :attr:`MissionBridgeNode.status_log` (the topic itself is depth 1).
 STATUS_HISTORY = 256
 #: Shortest interval between two ``uploading`` progress statuses of one phase.
 PROGRESS_PERIOD_S = 0.1
+#: How long shutdown waits for a worker thread to notice its cancel event.
+JOIN_TIMEOUT_S = 5.0
 
-LATCHED = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
-                     reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-PLANNER_STATUS_QOS = QoSProfile(depth=PLANNER_HISTORY, history=HistoryPolicy.KEEP_LAST,
-                                reliability=ReliabilityPolicy.RELIABLE,
-                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+def _kept_for_late_joiners(depth):
+    """Return a reliable, transient-local QoS keeping the last ``depth`` messages."""
+    return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+#: ``~/status``, ``map`` and ``elevation``: the latest message, also for late joiners.
+LATCHED = _kept_for_late_joiners(1)
+#: The planner's ``~/status`` as the bridge reads it (the planner keeps a history).
+PLANNER_STATUS_QOS = _kept_for_late_joiners(PLANNER_HISTORY)
 _LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN,
            'ERROR': DiagnosticStatus.ERROR}
 
@@ -120,14 +126,8 @@ class MissionBridgeNode(LifecycleNode):
     """
     Verified nav_msgs/Path in, MAVLink mission out (see the module docstring).
 
-    Parameters
-    ----------
-    node_name : str
-        Node name (default ``mission_bridge``).
-    **kwargs
-        Passed to :class:`rclpy.lifecycle.LifecycleNode` (``context``,
-        ``parameter_overrides``, ``cli_args`` ...).
-
+    Built like any :class:`rclpy.lifecycle.LifecycleNode` (``context``,
+    ``parameter_overrides``, ``cli_args`` ...); the name defaults to :data:`NODE_NAME`.
     """
 
     def __init__(self, node_name=NODE_NAME, **kwargs):
@@ -146,11 +146,9 @@ class MissionBridgeNode(LifecycleNode):
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
-        self._active = False
-        self._lifecycle = 'unconfigured'
-        self._store = TerrainStore()
-        self._cache = TerrainCache()
         self._link = logic.Link()
+        self._store, self._cache = TerrainStore(), TerrainCache()
+        self._active, self._lifecycle = False, 'unconfigured'
         self._plan = None               # the latest Plan
         self._built = None              # (Plan, Build, build key, input versions)
         self._refusal = ''              # why the latest plan has no mission
@@ -181,22 +179,22 @@ class MissionBridgeNode(LifecycleNode):
         if self._config_error:
             self.get_logger().error(self._config_error)
             self._publish_status(FAILED, self._config_error)
-        elif values['autostart']:
-            if self.trigger_configure() == TransitionCallbackReturn.SUCCESS:
-                self.trigger_activate()
+        elif values['autostart'] and \
+                self.trigger_configure() == TransitionCallbackReturn.SUCCESS:
+            self.trigger_activate()
 
     # ------------------------------------------------------------------ parameters
 
-    def _parameter_values(self, changes=()):
-        return parameter_values(self, SPECS, changes)
-
     def _validate_parameters(self, params):
-        return validation_result(settings_from_values, self._parameter_values(params))
+        explicit = self._explicit | {p.name for p in params}
+        return validation_result(lambda values: settings_from_values(values, explicit),
+                                 parameter_values(self, SPECS, params))
 
     def _apply_parameters(self, params):
         self._explicit |= {p.name for p in params if p.name in SPECS}
         try:
-            self._settings = settings_from_values(self._parameter_values(), self._explicit)
+            self._settings = settings_from_values(parameter_values(self, SPECS),
+                                                  self._explicit)
         except ValueError as exc:           # cannot happen after validation
             self.get_logger().error(f'parameters not applied: {exc}')
 
@@ -637,15 +635,20 @@ class MissionBridgeNode(LifecycleNode):
 
     # ------------------------------------------------------------------ accessors
 
-    @property
-    def status(self):
-        """Return a copy of the last published status dict (the ``~/status`` JSON)."""
-        return dict(self._status)
-
-    @property
-    def status_log(self):
-        """Return the last ``(time.monotonic(), status)`` pairs, oldest first."""
-        return list(self._history)
+    status = property(lambda self: dict(self._status),
+                      doc='The last ``~/status`` dict published (a copy).')
+    status_log = property(lambda self: list(self._history),
+                          doc='The last ``(time.monotonic(), status)`` pairs, oldest first.')
+    mission = property(lambda self: self._mission,
+                       doc="The latest plan's Mission (as uploaded, once it was), or None.")
+    lifecycle_state = property(lambda self: self._lifecycle,
+                               doc='``unconfigured``, ``inactive``, ``active`` or '
+                                   '``finalized``.')
+    statistics = property(lambda self: dict(self._stats),
+                          doc='Counters and timings (uploads, failures, latencies).')
+    configure_error = property(lambda self: self._config_error,
+                               doc="Why the parameters or the terrain file were refused ('' "
+                                   'if they were not).')
 
     @property
     def inputs(self):
@@ -657,42 +660,9 @@ class MissionBridgeNode(LifecycleNode):
                                        default=0),
                 'planner_statuses': len(self._planner)}
 
-    @property
-    def mission(self):
-        """Return the Mission built (or uploaded) for the latest plan, or None."""
-        return self._mission
-
-    @property
-    def lifecycle_state(self):
-        """Return the lifecycle state label (``unconfigured``, ``inactive``, ``active`` ...)."""
-        return self._lifecycle
-
-    @property
-    def statistics(self):
-        """Return counters and timings (uploads, failures, latencies)."""
-        return dict(self._stats)
-
-    @property
-    def configure_error(self):
-        """Return why the parameters or the terrain file were refused ('' if they were not)."""
-        return self._config_error
-
 
 def main(args=None):
-    """
-    Run the mission bridge until SIGINT or an external shutdown.
-
-    Parameters
-    ----------
-    args : list of str, optional
-        Command line (``--ros-args ...``); default ``sys.argv``.
-
-    Returns
-    -------
-    int
-        0 after a clean shutdown.
-
-    """
+    """Spin a bridge on the command line ``args`` (default sys.argv) until shutdown: 0."""
     return spin_until_shutdown(MissionBridgeNode, args)
 
 

@@ -181,9 +181,12 @@ class PlannerNode(LifecycleNode):
         super().__init__(node_name, **kwargs)
         self._lock = threading.RLock()
         values = declare_parameters(self)
-        # parameters given on the command line, in a params file or as overrides
+        # Explicit: given a value other than the default (command line, params file,
+        # overrides) or set at run time; map-derived defaults never replace those.  A params
+        # file that lists the defaults (config/planner.yaml) leaves them derivable.
         overrides = getattr(self, '_parameter_overrides', {}) or {}
-        self._explicit = {name for name in SPECS if name in overrides}
+        self._explicit = {name for name in SPECS
+                          if name in overrides and values[name] != SPECS[name].default}
         self._settings = None
         self._config_error = ''
         try:
@@ -205,7 +208,7 @@ class PlannerNode(LifecycleNode):
         self._progress = None
         self._stats = {'succeeded': 0, 'failed': 0, 'cancelled': 0, 'preempted': 0,
                        'stale_results': 0, 'last_preempt_latency_ms': None,
-                       'timer_max_gap_ms': None}
+                       'timer_max_gap_ms': None, 'inputs_unchanged': 0, 'goals_ignored': 0}
         self._status = {'state': str(JobState.IDLE), 'code': '',
                         'reason': 'waiting for a goal'}
         self._history = collections.deque(maxlen=STATUS_HISTORY)
@@ -412,6 +415,7 @@ class PlannerNode(LifecycleNode):
                                    f'map rejected: {exc}; keeping the previous map')
                 return
             if mode is None:
+                self._stats['inputs_unchanged'] += 1
                 self.get_logger().debug('map unchanged')
                 return
             self.get_logger().info(
@@ -431,6 +435,7 @@ class PlannerNode(LifecycleNode):
                 self._reject_input(Code.INVALID_MAP, f'elevation rejected: {exc}')
                 return
             if not changed:
+                self._stats['inputs_unchanged'] += 1
                 self.get_logger().debug('elevation image unchanged')
                 return
             ny, nx = heights.shape
@@ -455,6 +460,7 @@ class PlannerNode(LifecycleNode):
     def _on_goal(self, msg):
         with self._lock:
             if not self._active:
+                self._stats['goals_ignored'] += 1
                 self.get_logger().warning('goal ignored: the node is not active',
                                           throttle_duration_sec=5.0)
                 return
@@ -557,7 +563,7 @@ class PlannerNode(LifecycleNode):
     def _start_job(self, goal, trigger, *, warm_start=None, candidate=None,
                    publish_if_safe=False, announce_preemption=True):
         request = PlanRequest(goal, trigger, self._settings, self._terrain.inputs,
-                              start=goal.start or self._start_msg, warm_start=warm_start,
+                              start=self._start_msg, warm_start=warm_start,
                               candidate=candidate, publish_if_safe=publish_if_safe)
         job, old = self._runner.start(request, request.kind)
         self._timer_gap_max = 0.0
@@ -662,6 +668,9 @@ class PlannerNode(LifecycleNode):
                         terrain_changed=self._terrain.inputs is not request.terrain,
                         publish_if_safe=request.publish_if_safe)
         status = {'goal': goal, 'request': request, 'outcome': outcome}
+        if verdict.action == 'publish':
+            stamp = messages.path.header.stamp
+            status['path_stamp'] = (stamp.sec, stamp.nanosec)
         if verdict.action == 'still_safe':
             log.info(f'map update: the path of goal {goal.number} is still safe')
             self._publish_status(verdict.state, verdict.code, verdict.reason, **status)
@@ -701,12 +710,12 @@ class PlannerNode(LifecycleNode):
     # ------------------------------------------------------------------ status, diagnostics
 
     def _publish_status(self, state, code, reason, *, goal=None, request=None, outcome=None,
-                        preempted=None, trigger=None):
+                        preempted=None, trigger=None, path_stamp=None):
         status = status_record(
             state, code, reason, stamp=self.get_clock().now().nanoseconds * 1e-9, goal=goal,
             trigger=trigger if request is None else request.trigger,
             warm_start=None if request is None else request.warm_start is not None,
-            outcome=outcome, preempted=preempted)
+            outcome=outcome, preempted=preempted, path_stamp=path_stamp)
         self._status = status
         self._history.append(status)
         pub = self._pubs.get('status')
@@ -811,7 +820,7 @@ class PlannerNode(LifecycleNode):
 
     @property
     def statistics(self):
-        """Return counters and timings (succeeded, failed, preempted, latencies)."""
+        """Return counters and timings (succeeded, failed, preempted, ignored, latencies)."""
         return dict(self._stats)
 
 
