@@ -31,6 +31,7 @@ from agwo_planner.ros.mission_bridge_node import (LATCHED, MissionBridgeNode, NO
 from bridge_world import FAST_LINK, ORIGIN, Peers, wait_for, World
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import domain_coordinator
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import OccupancyGrid, Path
 import numpy as np
 import pytest
@@ -38,6 +39,7 @@ from rcl_interfaces.srv import SetParameters
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import MultiThreadedExecutor
+from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
@@ -523,6 +525,47 @@ def test_planner_status_gate(ros, world, peers):
     assert 'no planner status names this path within 1.5 s' in refused['reason']
     assert waited > 1.4                               # it waited for the planner status
     assert peer.uploads == 1 and len(_counts(peer)) == 1
+
+
+def test_with_the_real_planner_its_status_names_the_path(ros, world, peers):
+    from agwo_planner.ros.planner_node import PlannerNode
+
+    peer = peers()
+    bridge = ros.start_bridge(_bridge_params(world, peer.port, **FAST_LINK))
+    planner = PlannerNode(context=ros.context, parameter_overrides=[
+        Parameter('scenario_path', value=world.scenario_path)])
+    ros.bridges.append(planner)                         # destroyed with the bridge
+    ros._spin(planner)
+    assert wait_for(lambda: bridge.inputs['planner_statuses'] >= 1, 10.0)
+    goal_pub = ros.client.create_publisher(PoseStamped, 'goal_pose', 10)
+    assert wait_for(lambda: goal_pub.get_subscription_count() > 0, 10.0)
+    goal = PoseStamped()
+    goal.header.frame_id = 'map'
+    goal.pose.position.x, goal.pose.position.y, goal.pose.position.z = world.scenario.goal
+    t0 = time.monotonic()
+    goal_pub.publish(goal)
+    done = ros.wait_status(lambda s: s['state'] in ('uploaded', 'failed'), t0, timeout=40.0)
+    assert done['state'] == 'uploaded', done['reason']
+    # matched by the Path's header stamp, which the planner's succeeded status names
+    assert done['note'] == 'planner status succeeded (goal 1)' and done['goal_id'] == 1
+    assert peer.uploads == 1 and done['verified'] is True
+
+
+def test_lifecycle_without_autostart(ros, world):
+    bridge = MissionBridgeNode(context=ros.context, parameter_overrides=[
+        Parameter('autostart', value=False),
+        Parameter('scenario_path', value=world.scenario_path)])
+    ros.bridges.append(bridge)
+    ros._spin(bridge)
+    assert bridge.lifecycle_state == 'unconfigured' and not bridge.inputs['file']
+    assert bridge.trigger_configure() == TransitionCallbackReturn.SUCCESS
+    assert bridge.lifecycle_state == 'inactive' and bridge.inputs['file']
+    t0 = time.monotonic()
+    assert bridge.trigger_activate() == TransitionCallbackReturn.SUCCESS
+    assert ros.wait_state('idle', t0)['reason'] == 'waiting for a plan'
+    assert bridge.trigger_deactivate() == TransitionCallbackReturn.SUCCESS
+    assert bridge.trigger_cleanup() == TransitionCallbackReturn.SUCCESS
+    assert bridge.lifecycle_state == 'unconfigured' and not bridge.inputs['file']
 
 
 def test_parameters_are_declared_once_and_invalid_changes_are_rejected(ros, world):
