@@ -185,6 +185,13 @@ def test_upload_decision(world, built):
         'start', f'upload of plan 1 ({items} items) started')
     assert logic.upload_decision(plan, None, 'not verified: x', None) == (
         'refuse', 'not verified: x')
+    # built for other settings or terrain: built and verified again, then uploaded
+    action, message = logic.upload_decision(plan, None, '', None, stale=True)
+    assert action == 'start' and 'built again for the current settings' in message
+    assert logic.upload_decision(plan, None, 'not verified: x', None, stale=True)[0] == \
+        'refuse'
+    assert logic.upload_decision(plan, None, '', None) == (
+        'refuse', 'nothing to upload: plan 1 has no mission')
     assert logic.upload_decision(plan, None, NO_HOME_REASON, None)[1] == (
         f'nothing to upload: plan 1 has no mission ({NO_HOME_REASON})')
 

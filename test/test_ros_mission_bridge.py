@@ -319,6 +319,15 @@ def test_upload_service_when_auto_upload_is_false(ros, world, peers):
           f'{(started - t0) * 1e3:.1f} ms after the call); heartbeat + upload + download '
           f'{done["duration_s"] * 1e3:.1f} ms (transfers {done["upload_s"] * 1e3:.1f} + '
           f'{done["download_s"] * 1e3:.1f} ms)')
+    # a setting changed after the build: ~/upload builds and verifies the mission again
+    assert ros.set_remote('speed_m_s', 4.0).successful
+    t0 = time.monotonic()
+    result, _ = ros.call(f'/{NODE_NAME}/upload')
+    assert result.success and 'built again for the current settings' in result.message
+    ros.wait_state('uploaded', t0)
+    faster = world.mission(world.other_path, autopilot='px4', end_action='land',
+                           speed_m_s=4.0)
+    assert peer.mission == list(faster.items) and peer.uploads == 2
 
 
 def test_unsafe_path_is_refused_and_nothing_is_sent(ros, world, peers):

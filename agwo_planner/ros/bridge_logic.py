@@ -244,7 +244,7 @@ def planner_verdict(plan, statuses, available):
     return Verdict('wait')
 
 
-def upload_decision(plan, build, refusal, running):
+def upload_decision(plan, build, refusal, running, stale=False):
     """
     Answer ``~/upload``: what to do and the service's message.
 
@@ -258,6 +258,9 @@ def upload_decision(plan, build, refusal, running):
         Why its mission was refused ('' if it was not).
     running : tuple or None
         ``(plan number, uploading)`` of the running job, or None.
+    stale : bool
+        The plan had a mission, built for other settings or terrain than the current
+        ones: it is built and verified again before the upload.
 
     Returns
     -------
@@ -272,6 +275,9 @@ def upload_decision(plan, build, refusal, running):
         return 'flag', f'upload of plan {running[0]} starts when its mission is built'
     if plan is None:
         return 'refuse', 'nothing to upload: no plan received'
+    if build is None and stale and not refusal:
+        return 'start', (f'upload of plan {plan.number} started (its mission is built again '
+                         'for the current settings and terrain)')
     if build is None and refusal:
         return 'refuse', (refusal if refusal.startswith('not verified')
                           else f'nothing to upload: plan {plan.number} has no mission '

@@ -56,6 +56,7 @@ import json
 import threading
 import time
 
+from agwo_planner.mavlink import uploader
 from agwo_planner.ros import bridge_logic as logic
 from agwo_planner.ros.bridge_logic import (BUILDING, CANCELLED, FAILED, IDLE, NO_TERRAIN,
                                            Plan, Refused, UPLOADED, UPLOADING)
@@ -425,7 +426,9 @@ class MissionBridgeNode(LifecycleNode):
         if self._pending is not None:
             running = (self._pending[0].number, False)
         build = self._valid_build()
-        action, message = logic.upload_decision(self._plan, build, self._refusal, running)
+        stale = build is None and self._built is not None and self._built[0] is self._plan
+        action, message = logic.upload_decision(self._plan, build, self._refusal, running,
+                                                stale)
         if self._config_error or not self._active:
             action, message = 'refuse', self._config_error or 'node is not active'
         if action == 'flag' and job is not None:
@@ -563,9 +566,12 @@ class MissionBridgeNode(LifecycleNode):
         build = request.build
         if build is None:
             try:
-                terrain, _ = self._cache.terrain(request.inputs, settings.terrain, job.event)
+                terrain, key = self._cache.terrain(request.inputs, settings.terrain, job.event)
             except ValueError as exc:
                 raise Refused(f'the terrain cannot be used: {exc}', verified=False) from None
+            if key is None:                 # preempted before the terrain was built
+                raise uploader.MissionCancelledError('cancelled before the build',
+                                                     phase='build', result_name='CANCELLED')
             build = logic.build_mission_for_plan(path, settings, terrain)
             self._runner.post(job, 'built', build)
         if not request.upload.is_set():
