@@ -202,15 +202,14 @@ NO_HOME_REASON = 'the vehicle reports no home position yet'
 # ------------------------------------------------------------------------------ build
 
 
-def test_build_is_the_verified_mission_of_agwo_mission(world, terrain):
-    settings = _settings(world, speed_m_s=6.0)
-    build = logic.build_mission_for_plan(world.path, settings, terrain)
+def test_build_is_the_verified_mission_of_agwo_mission(world, built):
+    settings, build = _settings(world), built
     assert build.verified and build.report['ok']
     assert build.info['origin'].startswith('georeference of scenario bridge_test')
     assert build.info['home_alt'] == 'origin.alt + the terrain under the first pose'
     # built with the start as home; for the vehicle standing there: the test's mission
     checked = logic.for_vehicle(build, world.path, settings, _state(world.home))
-    assert list(checked.mission.items) == list(world.mission(speed_m_s=6.0).items)
+    assert list(checked.mission.items) == list(world.mission().items)
     report = logic.status_report(checked.report())
     assert report['home_source'] == "the vehicle's HOME_POSITION"
     assert report['fidelity']['max_deviation_h_m'] <= 10.0
