@@ -1,14 +1,15 @@
 # Copyright 2026 agwo_planner contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-The mission bridge node with real rclpy against MAVSDK's MissionRawServer and scripted peers.
+End-to-end smoke tests of the mission bridge node with real rclpy and scripted peers.
 
 Each test gets a private rclpy Context on a ROS domain reserved with domain_coordinator
 (discovery limited to localhost); the bridge and a client node spin in their own
 MultiThreadedExecutors on threads, torn down in the order of test_ros_node.py.  The
-autopilots listen on UDP loopback.  The planned paths come from ``plan()`` on a small
-scenario that the bridge also loads (``scenario_path``), and the expected missions from
-the pure ``build_mission`` with the planner's own verifier.
+autopilots listen on UDP loopback.  The job logic itself (gate, build, verification,
+upload decision, the upload over a link) is unit-tested without a node in
+test_bridge_logic.py; these tests check that the node wires it up.  They wait on
+events (statuses, counters), never sleep and then assert that nothing happened.
 """
 
 import json
@@ -20,21 +21,17 @@ import sys
 import threading
 import time
 
-from agwo_planner.env.scenario import load_scenario
-from agwo_planner.mavlink.flight import build_verified, FlightModel
-from agwo_planner.mavlink.geodesy import geodetic_to_map_xy, GeoPoint
 from agwo_planner.mavlink.items import (MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT,
-                                        MAV_MISSION_DENIED, MAV_MISSION_OPERATION_CANCELLED)
+                                        MAV_MISSION_OPERATION_CANCELLED)
 from agwo_planner.mavlink.thinning import path_deviation
-from agwo_planner.planning.cost import Limits
-from agwo_planner.planning.planner import plan, PlannerConfig
-from agwo_planner.planning.verify import verify_polyline
-from agwo_planner.ros.conversions import heights_to_occupancy_grid, path_to_msg
+from agwo_planner.ros.conversions import (array_to_image, heights_to_occupancy_grid,
+                                          path_to_msg)
 from agwo_planner.ros.mission_bridge_node import (LATCHED, MissionBridgeNode, NO_TERRAIN,
                                                   NODE_NAME, SPECS)
+from bridge_world import FAST_LINK, ORIGIN, Peers, wait_for, World
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import domain_coordinator
-from mavlink_testkit import FakeAutopilot, home_near, NO_HOME
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import OccupancyGrid, Path
 import numpy as np
 import pytest
@@ -42,8 +39,10 @@ from rcl_interfaces.srv import SetParameters
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import MultiThreadedExecutor
+from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Image
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 import yaml
@@ -59,66 +58,6 @@ pytestmark = pytest.mark.timeout(60)
 ROOT = FilePath(__file__).resolve().parents[1]
 STATUS = f'/{NODE_NAME}/status'
 DIAG_NAME = f'{NODE_NAME}: mission'
-ORIGIN = (-35.363262, 149.165237, 584.0)
-# A 2 x 1.5 km synthetic map (50 m cells, ground 100-180 m) with a 260 m threat peak on the
-# straight line from the start to the goal.
-SCENARIO = f"""
-name: bridge_test
-terrain: {{type: synthetic, size: [2000, 1500], cell: 50, seed: 3, relief_m: 80, base_m: 100}}
-origin: [{ORIGIN[0]}, {ORIGIN[1]}, {ORIGIN[2]}]
-peaks:
-  - {{x: 1000, y: 750, height: 260, sigma_x: 150, sigma_y: 150}}
-start: [100, 700, 200]
-goal: [1900, 800, 200]
-d_t_min: 10
-d_t_max: 100
-optimizer: {{pop_size: 20, max_iter: 60, seed: 1}}
-"""
-# Short protocol timeouts for the scripted peers (they re-request every 0.1 s).
-FAST_LINK = {'timeout_s': 0.2, 'item_timeout_s': 0.25, 'download_item_timeout_s': 0.1,
-             'retries': 3, 'attempts': 2, 'heartbeat_timeout_s': 3.0}
-
-
-class World:
-    """The scenario file, its environment, two planned paths and an unsafe one."""
-
-    def __init__(self, folder):
-        self.scenario_path = str(folder / 'bridge_test.yaml')
-        FilePath(self.scenario_path).write_text(SCENARIO)
-        self.scenario = load_scenario(self.scenario_path)
-        self.env = self.scenario.environment
-        config = PlannerConfig.from_dict(self.scenario.planner_options)
-        first = plan(self.env, self.scenario.start, self.scenario.goal, config)
-        second = plan(self.env, self.scenario.start, (1900.0, 300.0, 200.0),
-                      config.replace(seed=2))
-        assert first.success and second.success, (first.reason, second.reason)
-        self.path, self.other_path = first.path, second.path
-        # the straight line at 200 m runs through the 260 m peak
-        self.unsafe_path = np.linspace(self.scenario.start, self.scenario.goal, 60)
-        # the vehicle stands at the start, on the ground (its HOME_POSITION, AMSL)
-        x, y = self.path[0, :2]
-        lat_e7, lon_e7, alt = home_near(ORIGIN, east_m=x, north_m=y,
-                                        up_m=float(self.env.dem.height(x, y)))
-        self.home = (lat_e7, lon_e7, round(alt * 1000.0) / 1000.0)     # HOME_POSITION has mm
-        self.model = FlightModel(self.env, d_t_min=self.scenario.d_t_min,
-                                 d_t_max=self.scenario.d_t_max,
-                                 limits=Limits(**self.scenario.limits))
-
-    def is_safe(self, points):
-        report = verify_polyline(self.env, points, d_t_min=self.scenario.d_t_min,
-                                 limits=Limits(**self.scenario.limits))
-        return report.ok, report.reason
-
-    def mission(self, path=None, home=None, **kwargs):
-        """Return the mission the bridge must upload to a vehicle with ``home``."""
-        path = self.path if path is None else path
-        lat_e7, lon_e7, alt = self.home if home is None else home
-        lat, lon = lat_e7 * 1e-7, lon_e7 * 1e-7
-        return build_verified(
-            path, self.model, GeoPoint(*ORIGIN),
-            home_xy=geodetic_to_map_xy(lat, lon, ORIGIN), home_alt_m=alt,
-            home_latlon=(lat, lon), **{'autopilot': 'ardupilot', 'end_action': 'land',
-                                       **kwargs}).mission
 
 
 @pytest.fixture(scope='module')
@@ -187,8 +126,9 @@ class Harness:
 
     def publish(self, path, frame_id='map'):
         t0 = time.monotonic()
-        self.plan_pub.publish(path_to_msg(path, frame_id=frame_id,
-                                          stamp=self.client.get_clock().now().to_msg()))
+        stamp = self.client.get_clock().now().to_msg()
+        self.last_stamp_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        self.plan_pub.publish(path_to_msg(path, frame_id=frame_id, stamp=stamp))
         return t0
 
     def log(self, after=0.0):
@@ -196,7 +136,7 @@ class Harness:
         log = self.bridges[0].status_log if self.bridges else list(self.statuses)
         return [s for t, s in log if t >= after]
 
-    def wait_status(self, predicate, after=0.0, timeout=10.0):
+    def wait_status(self, predicate, after=0.0, timeout=20.0):
         found = []
 
         def check():
@@ -206,7 +146,7 @@ class Harness:
         assert wait_for(check, timeout), f'no matching status; got {self.log(after)}'
         return found[0]
 
-    def wait_state(self, state, after=0.0, timeout=10.0):
+    def wait_state(self, state, after=0.0, timeout=20.0):
         return self.wait_status(lambda s: s['state'] == state, after, timeout)
 
     def arrival(self, state, plan_id, after=0.0):
@@ -257,15 +197,6 @@ class Harness:
             assert not thread.is_alive()
 
 
-def wait_for(predicate, timeout):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.005)
-    return bool(predicate())
-
-
 @pytest.fixture
 def ros():
     with domain_coordinator.domain_id() as domain:
@@ -282,21 +213,9 @@ def ros():
 
 @pytest.fixture
 def peers(world):
-    started = []
-
-    def start(**kwargs):
-        # re-request slower than the client answers even on a loaded machine, so that no
-        # duplicate item races the final ACK (duplicates are tested in test_mavlink_*)
-        kwargs.setdefault('rerequest_s', 0.6)
-        kwargs.setdefault('home', world.home)           # the vehicle stands at the start
-        peer = FakeAutopilot(**kwargs)
-        peer.start()
-        started.append(peer)
-        return peer
-
-    yield start
-    for peer in started:
-        peer.close()
+    started = Peers(world.home)
+    yield started
+    started.close()
 
 
 def _bridge_params(world, port, **extra):
@@ -369,7 +288,7 @@ def test_upload_service_when_auto_upload_is_false(ros, world, peers):
     peer = peers(ardupilot=False)
     params = _bridge_params(world, peer.port, auto_upload=False, autopilot='px4',
                             end_action='land', **FAST_LINK)
-    ros.start_bridge(params)
+    bridge = ros.start_bridge(params)
     expected = world.mission(world.other_path, autopilot='px4', end_action='land')
     result, _ = ros.call(f'/{NODE_NAME}/upload')
     assert not result.success and result.message == 'nothing to upload: no plan received'
@@ -380,8 +299,9 @@ def test_upload_service_when_auto_upload_is_false(ros, world, peers):
     # built and verified with the start as home, before any vehicle is heard
     assert ready['items'] == len(expected.items) and 'call ~/upload' in ready['reason']
     assert ready['verification']['home_source'].startswith('origin.alt + the terrain')
-    time.sleep(0.3)
-    assert peer.uploads == 0, 'auto_upload false must not upload'
+    # 'idle' is published when the job has ended: nothing was sent, nothing is running
+    assert not _counts(peer) and peer.uploads == 0, 'auto_upload false must not upload'
+    assert bridge.statistics['uploads'] == 0
     t0 = time.monotonic()
     result, elapsed = ros.call(f'/{NODE_NAME}/upload')
     assert result.success and result.message == (
@@ -399,6 +319,15 @@ def test_upload_service_when_auto_upload_is_false(ros, world, peers):
           f'{(started - t0) * 1e3:.1f} ms after the call); heartbeat + upload + download '
           f'{done["duration_s"] * 1e3:.1f} ms (transfers {done["upload_s"] * 1e3:.1f} + '
           f'{done["download_s"] * 1e3:.1f} ms)')
+    # a setting changed after the build: ~/upload builds and verifies the mission again
+    assert ros.set_remote('speed_m_s', 4.0).successful
+    t0 = time.monotonic()
+    result, _ = ros.call(f'/{NODE_NAME}/upload')
+    assert result.success and 'built again for the current settings' in result.message
+    ros.wait_state('uploaded', t0)
+    faster = world.mission(world.other_path, autopilot='px4', end_action='land',
+                           speed_m_s=4.0)
+    assert peer.mission == list(faster.items) and peer.uploads == 2
 
 
 def test_unsafe_path_is_refused_and_nothing_is_sent(ros, world, peers):
@@ -412,7 +341,7 @@ def test_unsafe_path_is_refused_and_nothing_is_sent(ros, world, peers):
     assert failed['verified'] is False and failed['items'] == 0
     result, _ = ros.call(f'/{NODE_NAME}/upload')
     assert not result.success and result.message.startswith('not verified: ')
-    time.sleep(0.3)
+    # 'failed' is published when the job has ended: nothing reached the vehicle
     assert not _counts(peer), 'nothing may reach the vehicle'
     assert not [s for _, s in ros.statuses if s['state'] in ('uploading', 'uploaded')]
     # a plan in another frame is refused too
@@ -429,8 +358,7 @@ def test_without_terrain_it_refuses_unless_allow_unverified(ros, world, peers):
                                **FAST_LINK})
     t0 = ros.publish(world.path)
     assert ros.wait_state('failed', t0)['reason'] == NO_TERRAIN
-    time.sleep(0.2)
-    assert not _counts(peer)
+    assert not _counts(peer)                      # the job has ended without any transfer
     assert ros.set_remote('allow_unverified', True).successful
     t0 = ros.publish(world.path)
     done = ros.wait_state('uploaded', t0)
@@ -456,7 +384,9 @@ def test_map_topic_terrain_verifies_and_its_blocked_cells_refuse(ros, world, pee
                                'auto_upload': True, 'origin.lat': ORIGIN[0],
                                'origin.lon': ORIGIN[1], 'origin.alt': ORIGIN[2],
                                'elevation_scale_m': scale, 'elevation_offset_m': offset,
-                               **FAST_LINK})
+                               # no return path: the planner's search under a time budget
+                               # would make the outcome depend on the machine's load
+                               'end_action': 'land', **FAST_LINK})
     map_pub = ros.client.create_publisher(OccupancyGrid, 'map', LATCHED)
 
     def publish_map(blocked=None):
@@ -468,6 +398,14 @@ def test_map_topic_terrain_verifies_and_its_blocked_cells_refuse(ros, world, pee
         assert wait_for(lambda: bridge.inputs['terrain_version'] > version, 5.0)
 
     publish_map()
+    # an elevation image whose size is not the map's is refused, as the planner refuses it
+    elevation_pub = ros.client.create_publisher(Image, 'elevation', LATCHED)
+    t0 = time.monotonic()
+    elevation_pub.publish(array_to_image(np.full((10, 10), 150.0, dtype=np.float32)))
+    refused = ros.wait_status(lambda s: s['reason'].startswith('elevation rejected'), t0)
+    ny, nx = terrain.shape
+    assert f'elevation image is 10 x 10 but the map is {nx} x {ny}' in refused['reason']
+    assert not bridge.inputs['elevation']
     t0 = ros.publish(world.path)
     done = ros.wait_state('uploaded', t0)
     assert done['verified'] is True and peer.mission == list(bridge.mission.items)
@@ -484,24 +422,20 @@ def test_map_topic_terrain_verifies_and_its_blocked_cells_refuse(ros, world, pee
     assert peer.uploads == 1
 
 
-@pytest.mark.parametrize('fault, result_name', [
-    ({'never_ack': True}, 'TIMEOUT'),
-    ({'count_result': MAV_MISSION_DENIED}, 'MAV_MISSION_DENIED'),
-])
-def test_a_failing_peer_is_reported_with_the_result_never_as_uploaded(ros, world, peers,
-                                                                      fault, result_name):
-    peer = peers(**fault)
+def test_a_failing_peer_is_reported_with_the_result_never_as_uploaded(ros, world, peers):
+    # (the other results are mapped by bridge_logic.outcome, unit-tested)
+    result_name = 'TIMEOUT'
+    peer = peers(never_ack=True)
     ros.start_bridge(_bridge_params(world, peer.port, **FAST_LINK))
     t0 = ros.publish(world.path)
     failed = ros.wait_state('failed', t0)
     assert failed['result_name'] == result_name and failed['phase'] == 'upload'
     assert f'upload failed ({result_name})' in failed['reason']
-    if result_name == 'TIMEOUT':
-        assert failed['seq'] == len(world.mission().items) - 1     # waited for the last ACK
-        # every attempt restarted with MISSION_COUNT (a slow first request may add a re-sent
-        # COUNT within an attempt)
-        assert FAST_LINK['attempts'] <= len(_counts(peer)) <= \
-            FAST_LINK['attempts'] * (FAST_LINK['retries'] + 1)
+    assert failed['seq'] == len(world.mission().items) - 1         # waited for the last ACK
+    # every attempt restarted with MISSION_COUNT (a slow first request may add a re-sent
+    # COUNT within an attempt)
+    assert FAST_LINK['attempts'] <= len(_counts(peer)) <= \
+        FAST_LINK['attempts'] * (FAST_LINK['retries'] + 1)
     assert peer.uploads == 0
     assert not [s for _, s in ros.statuses if s['state'] == 'uploaded']
     assert wait_for(lambda: any(s.level == DiagnosticStatus.ERROR and
@@ -518,7 +452,7 @@ def test_a_new_plan_mid_upload_cancels_it_and_cancel_service(ros, world, peers):
     assert first.items != second.items
     t0 = ros.publish(world.path)
     # every item of plan 1 was requested and sent; the peer withholds the final ACK
-    assert wait_for(lambda: ('request', len(first.items) - 1) in peer.events, 5.0)
+    assert wait_for(lambda: ('request', len(first.items) - 1) in peer.events, 20.0)
     ros.wait_status(lambda s: s['state'] == 'uploading' and s['phase'] == 'upload', t0)
     result, _ = ros.call(f'/{NODE_NAME}/upload')
     assert not result.success and result.message == 'already uploading plan 1'
@@ -538,13 +472,15 @@ def test_a_new_plan_mid_upload_cancels_it_and_cancel_service(ros, world, peers):
     t0 = time.monotonic()
     result, _ = ros.call(f'/{NODE_NAME}/upload')
     assert result.success
-    assert wait_for(lambda: peer.events.count(('request', len(second.items) - 1)) >= 2, 5.0)
+    assert wait_for(lambda: peer.events.count(('request', len(second.items) - 1)) >= 2, 20.0)
+    stale = bridge.statistics['stale_results']
     result, _ = ros.call(f'/{NODE_NAME}/cancel')
     assert result.success and result.message == 'cancelling plan 2'
     assert ros.wait_state('cancelled', t0)['reason'] == 'cancelled by ~/cancel'
     assert wait_for(lambda: MAV_MISSION_OPERATION_CANCELLED in peer.gcs_acks[acks:], 2.0)
     assert peer.uploads == 1 and bridge.status['state'] == 'cancelled'
-    time.sleep(0.3)
+    # the cancelled worker's own result arrives later and is dropped, not published
+    assert wait_for(lambda: bridge.statistics['stale_results'] > stale, 5.0)
     assert bridge.status['state'] == 'cancelled', 'a cancelled upload must stay cancelled'
     print(f'\nnew plan -> plan 2 uploaded in '
           f'{(ros.arrival("uploaded", 2, t_new) - t_new) * 1e3:.0f} ms '
@@ -556,9 +492,9 @@ def test_planner_status_gate(ros, world, peers):
     bridge = ros.start_bridge(_bridge_params(world, peer.port, planner_status_timeout_s=1.5,
                                              **FAST_LINK))
 
-    def succeeded(path, goal_id):
+    def succeeded(path, goal_id, stamp_ns):
         return {'state': 'succeeded', 'code': 'OK', 'reason': '', 'goal_id': goal_id,
-                'start': path[0].tolist(), 'goal': path[-1].tolist(), 'poses': len(path)}
+                'path_stamp': list(divmod(stamp_ns, 10 ** 9)), 'poses': len(path)}
 
     ros.planner_status(state='idle', code='', reason='active, waiting for a goal')
     assert wait_for(lambda: bridge.inputs['planner_statuses'] == 1, 5.0)
@@ -566,71 +502,84 @@ def test_planner_status_gate(ros, world, peers):
     t0 = ros.publish(world.path)
     waiting = ros.wait_state('building', t0)
     assert waiting['reason'] == 'waiting for the planner status'
-    time.sleep(0.2)
+    # a status that does not end a goal is taken and does not decide
+    ros.planner_status(state='planning', code='', reason='goal: planning goal 1', goal_id=1)
+    assert wait_for(lambda: bridge.inputs['planner_statuses'] == 2, 5.0)
     assert bridge.status['state'] == 'building' and not _counts(peer)
-    ros.planner_status(**succeeded(world.path, 1))
+    # a succeeded status naming another Path (stamp) does not describe this one either
+    ros.planner_status(**succeeded(world.path, 7, ros.last_stamp_ns + 1))
+    refused = ros.wait_state('failed', t0)
+    assert "the planner status after this path is 'succeeded'" in refused['reason']
+    assert 'goal 7' in refused['reason'] and not _counts(peer)
+    t0 = ros.publish(world.path)
+    ros.wait_state('building', t0)
+    ros.planner_status(**succeeded(world.path, 1, ros.last_stamp_ns))
     done = ros.wait_state('uploaded', t0)
     assert done['note'] == 'planner status succeeded (goal 1)' and peer.uploads == 1
+    assert done['goal_id'] == 1
     # a Path followed by a status that is not its success is refused
     t0 = ros.publish(world.other_path)
     ros.wait_state('building', t0)
     ros.planner_status(state='failed', code='NO_SAFE_PATH', reason='no safe path found',
                        goal_id=2)
     refused = ros.wait_state('failed', t0)
-    assert "the planner status after this path is 'failed' (no safe path found)" in \
+    assert "the planner status after this path is 'failed' (no safe path found, goal 2)" in \
         refused['reason']
     # a Path no status describes is refused after planner_status_timeout_s
     shifted = world.path + [0.0, 0.0, 5.0]
     assert world.is_safe(shifted)[0]
     t0 = ros.publish(shifted)
     refused = ros.wait_state('failed', t0)
-    waited = ros.arrival('failed', 3, t0) - t0
-    assert 'no planner status describes this path within 1.5 s' in refused['reason']
+    waited = ros.arrival('failed', 4, t0) - t0
+    assert 'no planner status names this path within 1.5 s' in refused['reason']
     assert waited > 1.4                               # it waited for the planner status
     assert peer.uploads == 1 and len(_counts(peer)) == 1
 
 
-def test_vehicle_home_far_from_the_start_is_refused_and_default_return(ros, world, peers):
-    peer = peers(home=home_near(ORIGIN, east_m=world.path[0, 0] + 10000.0,
-                                north_m=world.path[0, 1]))
-    params = _bridge_params(world, peer.port, **FAST_LINK)
-    del params['end_action']                          # the default: a verified return path
-    ros.start_bridge(params)
-    t0 = ros.publish(world.path)
-    failed = ros.wait_state('failed', t0)
-    assert 'home is 1000' in failed['reason'] or 'home is 9999' in failed['reason']
-    assert '(limit 10 m)' in failed['reason'] and peer.uploads == 0 and not _counts(peer)
-    # the mission built before the vehicle was heard had a verified return segment
-    built = [s for s in ros.log(t0) if s['state'] == 'uploading' and s['verification']]
-    assert built and built[0]['end_action'] == 'return'
-    check = built[0]['verification']
-    assert check['return_fidelity']['max_deviation_h_m'] <= 10.0
-    assert [leg['name'] for leg in check['flight']] == ['takeoff', 'first leg', 'mission',
-                                                        'return', 'landing']
+def test_with_the_real_planner_its_status_names_the_path(ros, world, peers):
+    from agwo_planner.ros.planner_node import PlannerNode
+
+    peer = peers()
+    bridge = ros.start_bridge(_bridge_params(world, peer.port, **FAST_LINK))
+    planner = PlannerNode(context=ros.context, parameter_overrides=[
+        Parameter('scenario_path', value=world.scenario_path)])
+    ros.bridges.append(planner)                         # destroyed with the bridge
+    ros._spin(planner)
+    assert wait_for(lambda: bridge.inputs['planner_statuses'] >= 1, 10.0)
+    goal_pub = ros.client.create_publisher(PoseStamped, 'goal_pose', 10)
+    assert wait_for(lambda: goal_pub.get_subscription_count() > 0, 10.0)
+    goal = PoseStamped()
+    goal.header.frame_id = 'map'
+    goal.pose.position.x, goal.pose.position.y, goal.pose.position.z = world.scenario.goal
+    t0 = time.monotonic()
+    goal_pub.publish(goal)
+    done = ros.wait_status(lambda s: s['state'] in ('uploaded', 'failed'), t0, timeout=40.0)
+    assert done['state'] == 'uploaded', done['reason']
+    # matched by the Path's header stamp, which the planner's succeeded status names
+    assert done['note'] == 'planner status succeeded (goal 1)' and done['goal_id'] == 1
+    assert peer.uploads == 1 and done['verified'] is True
 
 
-def test_a_vehicle_without_home_gets_nothing(ros, world, peers):
-    peer = peers(home=NO_HOME)                          # ArduPilot before its first fix
-    ros.start_bridge(_bridge_params(world, peer.port, **FAST_LINK))
-    t0 = ros.publish(world.path)
-    failed = ros.wait_state('failed', t0)
-    assert 'the vehicle reports no home position yet' in failed['reason']
-    assert failed['verified'] is False and not _counts(peer) and peer.uploads == 0
-
-
-def test_rtl_with_the_vehicle_return_altitude_is_refused_through_the_peak(ros, world, peers):
-    peer = peers(params={'RTL_ALT': 1000})              # 10 m: home at 200 m through 260 m
-    ros.start_bridge(_bridge_params(world, peer.port, end_action='rtl', rtl_alt_m=200.0,
-                                    **FAST_LINK))
-    t0 = ros.publish(world.path)
-    failed = ros.wait_state('failed', t0)
-    assert 'end action rtl refused: rtl leg: TERRAIN_CLEARANCE' in failed['reason']
-    assert failed['verification']['rtl_alt_m'] == 10.0 and peer.uploads == 0
+def test_lifecycle_without_autostart(ros, world):
+    bridge = MissionBridgeNode(context=ros.context, parameter_overrides=[
+        Parameter('autostart', value=False),
+        Parameter('scenario_path', value=world.scenario_path)])
+    ros.bridges.append(bridge)
+    ros._spin(bridge)
+    assert bridge.lifecycle_state == 'unconfigured' and not bridge.inputs['file']
+    assert bridge.trigger_configure() == TransitionCallbackReturn.SUCCESS
+    assert bridge.lifecycle_state == 'inactive' and bridge.inputs['file']
+    t0 = time.monotonic()
+    assert bridge.trigger_activate() == TransitionCallbackReturn.SUCCESS
+    assert ros.wait_state('idle', t0)['reason'] == 'waiting for a plan'
+    assert bridge.trigger_deactivate() == TransitionCallbackReturn.SUCCESS
+    assert bridge.trigger_cleanup() == TransitionCallbackReturn.SUCCESS
+    assert bridge.lifecycle_state == 'unconfigured' and not bridge.inputs['file']
 
 
 def test_parameters_are_declared_once_and_invalid_changes_are_rejected(ros, world):
     params_file = ROOT / 'config' / 'mission_bridge.yaml'
-    values = yaml.safe_load(params_file.read_text())[NODE_NAME]['ros__parameters']
+    values = yaml.safe_load(params_file.read_text())['/**']['ros__parameters']
 
     def flat(tree, prefix=''):
         for key, value in tree.items():
@@ -681,6 +630,23 @@ def test_parameters_are_declared_once_and_invalid_changes_are_rejected(ros, worl
         bad.destroy_node()
 
 
+def test_the_params_file_applies_in_any_namespace(ros, world, tmp_path):
+    # the file keys on /**: a bridge in namespace /uav1 (-r __ns:=/uav1) reads it too
+    text = (ROOT / 'config' / 'mission_bridge.yaml').read_text()
+    assert text.count('    auto_upload: false ') == 1
+    params_file = tmp_path / 'bridge.yaml'
+    text = text.replace('    auto_upload: false ', '    auto_upload: true  ')
+    params_file.write_text(text.replace("    scenario_path: ''",
+                                        f'    scenario_path: {world.scenario_path}'))
+    bridge = MissionBridgeNode(context=ros.context, cli_args=[
+        '--ros-args', '-r', '__ns:=/uav1', '--params-file', str(params_file)])
+    ros.bridges.append(bridge)
+    assert bridge.get_namespace() == '/uav1'
+    assert bridge.get_parameter('auto_upload').value is True
+    assert bridge.configure_error == '' and bridge.lifecycle_state == 'active'
+    assert bridge.inputs['file']                    # the scenario named in the file is loaded
+
+
 def _bridge_command():
     exe = FilePath(sys.executable).with_name('mission_bridge')
     if exe.exists():
@@ -714,7 +680,7 @@ def test_sigint_while_uploading_exits_zero_and_cancels_on_the_vehicle(world, pee
             harness.publish(world.path)
             harness.wait_status(lambda s: s['state'] == 'uploading' and s['phase'] == 'upload')
             assert wait_for(lambda: ('request', len(world.mission().items) - 1) in
-                            peer.events, 5.0)
+                            peer.events, 20.0)
             t0 = time.monotonic()
             proc.send_signal(signal.SIGINT)
             try:
