@@ -337,11 +337,13 @@ def test_parameters_and_timers_stay_responsive_while_planning(ros):
     assert node.status['state'] == 'planning', 'the plan must still be running'
     stamps = [t for t, _ in ros.diagnostics if t_start <= t <= t_end]
     gaps = np.diff(stamps)
-    assert len(stamps) >= 10 and gaps.max() < 2.0     # client side: includes its own GIL waits
-    assert max(answers) < 2.0                         # answered while the plan runs
+    # 20 Hz diagnostics over a 1.5 s window: a stall of 1 s (20x the period, 15x the 53-68 ms
+    # measured) fails; client-side gaps include the test's own GIL waits
+    assert len(stamps) >= 10 and gaps.max() < 1.0
+    assert max(answers) < 1.0                         # answered while the plan runs
     ros.wait_status(lambda s: s['state'] == 'succeeded', timeout=SLOW['time_budget_s'] + 2.0)
     internal = node.statistics['timer_max_gap_ms']
-    assert internal is not None and internal < 2000.0
+    assert internal is not None and internal < 1000.0
     print(f'\nwhile planning: {len(stamps)} diagnostics, max gap {gaps.max() * 1e3:.0f} ms '
           f'(node-side timer max gap {internal:.0f} ms); {len(answers)} parameter gets, max '
           f'{max(answers) * 1e3:.0f} ms')
