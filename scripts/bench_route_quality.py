@@ -45,7 +45,7 @@ from scipy.optimize import differential_evolution
 
 PAPER_BEST_KNOWN = 21.1475
 _PRODUCT = ('algorithm', 'preset', 'encoding', 'seeding', 'polish', 'polish_nfev', 'n_routes',
-            'seed_share', 'route_cells')
+            'seed_share', 'route_cells', 'stall_iter', 'stall_tol')
 
 
 def _configs(scenario, new_options):

@@ -45,6 +45,9 @@ MIN_ROUTE_WAYPOINTS = 4
 MAX_ROUTE_WAYPOINTS = 32
 #: Heading change along a route that earns one more waypoint, in degrees.
 TURN_PER_WAYPOINT_DEG = 22.5
+#: Stagnation stop of a route-seeded search: iterations, relative improvement.
+STALL_ITER = 100
+STALL_TOL = 1e-5
 
 
 @dataclass(frozen=True)
@@ -111,6 +114,13 @@ class PlannerConfig:
         within ``polish_nfev`` evaluations, on the same cost) or ``off``.
     polish_nfev : int
         Evaluation budget of the polish (counted in ``nfev``).
+    stall_iter : int
+        Stagnation stop of a route-seeded search (ignored with ``seeding='none'``, which
+        always runs ``max_iter``): the optimizer stops once its best objective improved by
+        no more than ``stall_tol`` (relative) over the last ``stall_iter`` iterations; the
+        polish then finishes.  0 turns the stop off.
+    stall_tol : float
+        Relative improvement that counts as progress for ``stall_iter`` (>= 0).
 
     Notes
     -----
@@ -153,6 +163,8 @@ class PlannerConfig:
     seed_share: float = 0.5
     polish: str = 'auto'
     polish_nfev: int = 1000
+    stall_iter: int = STALL_ITER
+    stall_tol: float = STALL_TOL
 
     def __post_init__(self):
         """Validate every field; raise ValueError naming the first bad one."""
@@ -171,6 +183,8 @@ class PlannerConfig:
         if self.route_cells > MAX_CELLS:
             raise ValueError(f'route_cells must be <= {MAX_CELLS}, got {self.route_cells}')
         check_int('polish_nfev', self.polish_nfev, 1)
+        check_int('stall_iter', self.stall_iter, 0)
+        _check_number('stall_tol', self.stall_tol, minimum=0.0)
         _check_number('seed_share', self.seed_share, minimum=0.0, strict=True)
         if self.seed_share > 1.0:
             raise ValueError(f'seed_share must be <= 1, got {self.seed_share}')
@@ -525,8 +539,11 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
             return f
 
         budget_nfev = None if config.max_nfev is None else max(1, config.max_nfev - nfev)
+        watch = callback
+        if seeded and config.stall_iter > 0:
+            watch = _stall_stop(config.stall_iter, config.stall_tol, callback)
         result = run(opt, evaluate, max_nfev=budget_nfev, time_budget=remaining,
-                     callback=callback, stop_event=stop_event)
+                     callback=watch, stop_event=stop_event)
         nit += result.nit
         nfev += result.nfev
         history.extend(result.history.tolist())
@@ -581,6 +598,17 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
                    f'{report.reason}', report.where, t0, nit=nit, nfev=nfev,
                    history=np.array(history), min_clearance_m=report.min_clearance_m,
                    verification=_verification_stats(report, rounds - 1), **base)
+
+
+def _stall_stop(k, tol, callback):
+    """Return a run callback that stops once the best improved <= tol (relative) in k steps."""
+    def watch(intermediate):
+        stop = callback(intermediate) if callback is not None else False
+        h = intermediate.history
+        if len(h) > k and h[-k - 1] - h[-1] <= tol * abs(h[-1]):
+            return True
+        return stop
+    return watch
 
 
 def _route_stats(route):

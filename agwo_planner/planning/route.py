@@ -199,11 +199,9 @@ def _terrain_max(grid, max_cells):
     rows, cols = -(-(ny - 1) // f), -(-(nx - 1) // f)
     # cell (J, I) covers nodes [J f, J f + f] x [I f, I f + f] (shared edges, corners included)
     padded = np.pad(grid.heights, ((0, rows * f + 1 - ny), (0, cols * f + 1 - nx)), mode='edge')
-    # blocks of f nodes, then the shared node after each block
-    along_x = np.maximum(padded[:, :cols * f].reshape(-1, cols, f).max(axis=2),
-                         padded[:, f::f][:, :cols])
-    return f, np.maximum(along_x[:rows * f].reshape(rows, f, cols).max(axis=1),
-                         along_x[f::f][:rows])
+    # the f + 1 nodes of each cell as f + 1 strided views (elementwise maxima: fast and exact)
+    along_x = np.maximum.reduce([padded[:, k:k + cols * f:f] for k in range(f + 1)])
+    return f, np.maximum.reduce([along_x[k:k + rows * f:f] for k in range(f + 1)])
 
 
 def _cells(env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m, buffer_m,
