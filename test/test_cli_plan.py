@@ -21,8 +21,9 @@ def test_paper_scenario_plans_a_verified_path(tmp_path, capsys):
     assert rc == 0
     doc = json.loads(out.read_text())
     assert doc['success'] and doc['code'] == 'OK' and doc['algorithm'] == 'agwo2r'
-    # route seeding (default): the polish spends evaluations on top of the 30 x 500
-    assert doc['nfev'] == 30 * 500 + doc['polish_nfev'] and doc['nit'] == 500
+    # route seeding (default): at most 30 x 500 (the stagnation stop may end it earlier),
+    # the polish spends evaluations on top
+    assert doc['nfev'] == 30 * doc['nit'] + doc['polish_nfev'] and 75 < doc['nit'] <= 500
     assert doc['route']['code'] == 'OK' and doc['route']['n_routes'] >= 1
     # fitness of the magnitude of the paper's Table 5 (about 21-35)
     assert 21.0 <= doc['cost']['total'] <= 35.0

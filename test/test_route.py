@@ -147,6 +147,35 @@ def test_seeding_none_is_the_unseeded_planner_bit_for_bit():
     assert a.cost['total'] == pytest.approx(7.28700473476937, rel=1e-9)
 
 
+def test_stall_stop_ends_a_seeded_search_and_not_an_unseeded_one():
+    dem = Grid(np.full((61, 61), 100.0), 0.0, 0.0, 100.0, 100.0)
+    env = Environment.from_dem(dem, peaks=[GaussianPeak(3000.0, 3000.0, 2000.0, 600.0, 600.0)])
+    start, goal = (0.0, 3000.0, 900.0), (6000.0, 3000.0, 800.0)
+    config = PlannerConfig(pop_size=12, max_iter=400, seed=3, stall_iter=10, polish='off')
+    stopped = plan(env, start, goal, config)
+    assert stopped.success and 10 < stopped.nit < 400 and stopped.nfev == 12 * stopped.nit
+    h = stopped.history
+    # it stopped at the first iteration whose last 10 improved by <= stall_tol (relative)
+    flat = h[:-10] - h[10:] <= config.stall_tol * np.abs(h[10:])
+    assert flat[-1] and not flat[:-1].any()
+    full = plan(env, start, goal, config.replace(stall_iter=0))
+    assert full.nit == 400
+    assert np.array_equal(full.history[:stopped.nit], h)          # the same run, cut short
+    unseeded = plan(env, start, goal, config.replace(seeding='none'))
+    assert unseeded.nit == 400
+
+
+def test_coarse_cell_maxima_match_a_per_cell_loop():
+    from agwo_planner.planning.route import _terrain_max
+    rng = np.random.default_rng(4)
+    for ny, nx, max_cells in ((23, 17, 30), (40, 41, 100), (9, 12, 1000)):
+        grid = Grid(rng.random((ny, nx)), 0.0, 0.0, 1.0, 1.0)
+        f, cell_max = _terrain_max(grid, max_cells)
+        expect = np.array([[grid.heights[j * f:j * f + f + 1, i * f:i * f + f + 1].max()
+                            for i in range(-(-(nx - 1) // f))] for j in range(-(-(ny - 1) // f))])
+        assert f >= 1 and np.array_equal(cell_max, expect)
+
+
 def test_seeded_plan_with_32_waypoints_verifies():
     dem = Grid(np.full((61, 61), 100.0), 0.0, 0.0, 100.0, 100.0)
     env = Environment.from_dem(dem, peaks=[GaussianPeak(3000.0, 3000.0, 2000.0, 600.0, 600.0)])
@@ -159,7 +188,7 @@ def test_seeded_plan_with_32_waypoints_verifies():
 @pytest.mark.parametrize('field, value', [
     ('seeding', 'corridor'), ('polish', 'nelder-mead'), ('encoding', 'route'), ('n_routes', 0),
     ('route_cells', 2_000_000), ('seed_share', 0.0), ('seed_share', 1.5), ('polish_nfev', 0),
-    ('n_waypoints', 0)])
+    ('n_waypoints', 0), ('stall_iter', -1), ('stall_tol', -1e-3)])
 def test_new_config_fields_are_validated(field, value):
     with pytest.raises(ValueError, match=field):
         PlannerConfig(**{field: value})

@@ -46,7 +46,7 @@ MAX_ROUTE_WAYPOINTS = 32
 #: Heading change along a route that earns one more waypoint, in degrees.
 TURN_PER_WAYPOINT_DEG = 22.5
 #: Stagnation stop of a route-seeded search: iterations, relative improvement.
-STALL_ITER = 100
+STALL_ITER = 75
 STALL_TOL = 1e-5
 
 
