@@ -153,11 +153,12 @@ def test_stall_stop_ends_a_seeded_search_and_not_an_unseeded_one():
     start, goal = (0.0, 3000.0, 900.0), (6000.0, 3000.0, 800.0)
     config = PlannerConfig(pop_size=12, max_iter=400, seed=3, stall_iter=10, polish='off')
     stopped = plan(env, start, goal, config)
-    assert stopped.success and 10 < stopped.nit < 400 and stopped.nfev == 12 * stopped.nit
+    assert stopped.success and 200 <= stopped.nit < 400 and stopped.nfev == 12 * stopped.nit
     h = stopped.history
-    # it stopped at the first iteration whose last 10 improved by <= stall_tol (relative)
+    # it stopped at the first iteration from 200 (half the budget) on whose last 10
+    # improved by <= stall_tol (relative); flat[i] is that test at iteration i + 11
     flat = h[:-10] - h[10:] <= config.stall_tol * np.abs(h[10:])
-    assert flat[-1] and not flat[:-1].any()
+    assert flat[-1] and not flat[200 - 11:-1].any()
     full = plan(env, start, goal, config.replace(stall_iter=0))
     assert full.nit == 400
     assert np.array_equal(full.history[:stopped.nit], h)          # the same run, cut short

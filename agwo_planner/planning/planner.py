@@ -116,9 +116,10 @@ class PlannerConfig:
         Evaluation budget of the polish (counted in ``nfev``).
     stall_iter : int
         Stagnation stop of a route-seeded search (ignored with ``seeding='none'``, which
-        always runs ``max_iter``): the optimizer stops once its best objective improved by
-        no more than ``stall_tol`` (relative) over the last ``stall_iter`` iterations; the
-        polish then finishes.  0 turns the stop off.
+        always runs ``max_iter``): from half the iteration budget on, the optimizer stops
+        once its best objective improved by no more than ``stall_tol`` (relative) over the
+        last ``stall_iter`` iterations (default 75); the polish then finishes.  0 turns the
+        stop off.
     stall_tol : float
         Relative improvement that counts as progress for ``stall_iter`` (>= 0).
 
@@ -126,9 +127,10 @@ class PlannerConfig:
     -----
     Product default, chosen from ``scripts/bench_route_quality.py`` (20 seeds, paper
     budget): route seeding, ``agwo2r`` (corrected), the ``auto`` encoding, a route-shaped
-    waypoint count and the Powell polish.  Paper scenario median 21.1769 = 1.0014 x the
-    best known 21.1475 (agwo3 unseeded: 1.0356; agwo3 seeded and polished: 1.0030);
-    Christmas 1.0007 (unseeded agwo3: 1.4412, 18 of 20 verified).  ``agwo3`` and the
+    waypoint count, the stall stop (``stall_iter`` 75 from half the budget) and the Powell
+    polish.  Paper scenario median 21.1780 = 1.0014 x the best known 21.1475 (agwo3
+    unseeded: 1.0344; agwo3 seeded and polished, before the stall stop: 1.0030);
+    Christmas 1.0007 (unseeded agwo3: 1.1413).  ``agwo3`` and the
     ``paper`` presets stay selectable and unchanged; ``seeding='none'`` reproduces the
     planner before the route stage.
 
@@ -541,7 +543,7 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
         budget_nfev = None if config.max_nfev is None else max(1, config.max_nfev - nfev)
         watch = callback
         if seeded and config.stall_iter > 0:
-            watch = _stall_stop(config.stall_iter, config.stall_tol, callback)
+            watch = _stall_stop(config.stall_iter, config.stall_tol, iters // 2, callback)
         result = run(opt, evaluate, max_nfev=budget_nfev, time_budget=remaining,
                      callback=watch, stop_event=stop_event)
         nit += result.nit
@@ -600,12 +602,12 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
                    verification=_verification_stats(report, rounds - 1), **base)
 
 
-def _stall_stop(k, tol, callback):
+def _stall_stop(k, tol, min_nit, callback):
     """Return a run callback that stops once the best improved <= tol (relative) in k steps."""
     def watch(intermediate):
         stop = callback(intermediate) if callback is not None else False
         h = intermediate.history
-        if len(h) > k and h[-k - 1] - h[-1] <= tol * abs(h[-1]):
+        if len(h) > k and len(h) >= min_nit and h[-k - 1] - h[-1] <= tol * abs(h[-1]):
             return True
         return stop
     return watch
