@@ -226,7 +226,8 @@ class FakeAutopilot(threading.Thread):
     download_fault : str, optional
         Hostile download: ``'bad_item'`` (item ``download_fault_seq`` has an
         out-of-range latitude), ``'wrong_seq'`` (every answer carries seq + 1) or
-        ``'garbage'`` (answers are random bytes).
+        ``'garbage'`` (answers are random bytes) or ``'altered'`` (item
+        ``download_fault_seq`` comes back valid but 1000e-7 degrees further north).
     download_fault_seq : int
         Item the ``'bad_item'`` fault hits.
     upload_garbage : bool
@@ -252,6 +253,14 @@ class FakeAutopilot(threading.Thread):
         Request this seq twice in a row (as a re-request racing the answer would).
     premature_ack : bool
         Answer MISSION_COUNT with ACK ACCEPTED without requesting items.
+    duplicate_ack : bool
+        Send the final ACK ACCEPTED twice.
+    reply_delay_s : float
+        Slow answers: wait up to this long (uniformly at random) before handling each
+        received message.
+    wrong_id_rate : float
+        Probability that a sent message carries a wrong id: half of them (when
+        addressed) go to target system 42, the rest come from system 7.
     loss : float
         Probability of dropping each message, in and out.
     seed : int
@@ -281,7 +290,8 @@ class FakeAutopilot(threading.Thread):
                  upload_garbage=False, mute_mission=False,
                  supported_frames=None, count_result=None, fail_at_seq=None,
                  fail_result=MAV_MISSION_ERROR, never_ack=False, silent_after_seq=None,
-                 duplicate_request_at=None, premature_ack=False, loss=0.0, seed=0,
+                 duplicate_request_at=None, premature_ack=False, duplicate_ack=False,
+                 reply_delay_s=0.0, wrong_id_rate=0.0, loss=0.0, seed=0,
                  rerequest_s=0.1, upload_timeout_s=3.0, start_result=0, autopilot=None,
                  decoys=True, set_current_command=True):
         super().__init__(daemon=True)
@@ -307,7 +317,7 @@ class FakeAutopilot(threading.Thread):
         self.alt_readback = alt_readback
         self.stuck_at_seq = stuck_at_seq
         self.download_count = download_count
-        if download_fault not in (None, 'bad_item', 'wrong_seq', 'garbage'):
+        if download_fault not in (None, 'bad_item', 'wrong_seq', 'garbage', 'altered'):
             raise ValueError(f'unknown download_fault {download_fault!r}')
         self.download_fault = download_fault
         self.download_fault_seq = download_fault_seq
@@ -323,6 +333,12 @@ class FakeAutopilot(threading.Thread):
         self.silent_after_seq = silent_after_seq
         self.duplicate_request_at = duplicate_request_at
         self.premature_ack = premature_ack
+        self.duplicate_ack = duplicate_ack
+        self.reply_delay_s = float(reply_delay_s)
+        self.wrong_id_rate = float(wrong_id_rate)
+        # a stream of its own, so the loss pattern of the other modes stays as it was
+        self.hostile_rng = np.random.default_rng([seed, 7])
+        self.served = {}            # download: seq -> the MISSION_ITEM_INT fields sent last
         self.loss = loss
         self.rng = np.random.default_rng(seed)
         self.rerequest_s = rerequest_s
@@ -352,7 +368,16 @@ class FakeAutopilot(threading.Thread):
     def _send(self, name, **fields):
         if self.silent or not self.conn.clients or self._lost():
             return
-        getattr(self.conn.mav, name + '_send')(**fields)
+        mav = self.conn.mav
+        if self.wrong_id_rate and self.hostile_rng.random() < self.wrong_id_rate:
+            if 'target_system' in fields and self.hostile_rng.random() < 0.5:
+                fields['target_system'] = 42
+            else:
+                mav.srcSystem = 7
+        try:
+            getattr(mav, name + '_send')(**fields)
+        finally:
+            mav.srcSystem = 1
 
     def _heartbeats(self):
         if self.silent or not self.conn.clients:
@@ -513,6 +538,8 @@ class FakeAutopilot(threading.Thread):
             self.mission = rx['items']
             self.uploads += 1
             self._ack(MAV_MISSION_ACCEPTED)
+            if self.duplicate_ack:
+                self._ack(MAV_MISSION_ACCEPTED)
             return
         rx['last_request'] = time.monotonic()
         self._request(rx['expected'])
@@ -551,6 +578,9 @@ class FakeAutopilot(threading.Thread):
             fields['seq'] = (msg.seq + 1) % 65536
         elif self.download_fault == 'bad_item' and msg.seq == self.download_fault_seq:
             fields['x'] = 2_000_000_000             # latitude 200 degrees
+        elif self.download_fault == 'altered' and msg.seq == self.download_fault_seq:
+            fields['x'] += 1000 if fields['x'] < 899_000_000 else -1000
+        self.served[msg.seq] = dict(fields)
         self._send('mission_item_int', target_system=255, target_component=190, **fields)
 
     def _on_state_command(self, msg):
@@ -640,6 +670,8 @@ class FakeAutopilot(threading.Thread):
             if msg.get_type() == 'MISSION_ACK':
                 self.gcs_acks.append(msg.type)
             if not self.silent:
+                if self.reply_delay_s > 0:
+                    time.sleep(self.hostile_rng.uniform(0.0, self.reply_delay_s))
                 self._handle(msg)
 
     def close(self):
