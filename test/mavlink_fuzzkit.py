@@ -456,15 +456,19 @@ def summarize(outcomes):
     Returns
     -------
     dict
-        ``peers``, ``outcomes`` (per call, by result name), ``tracebacks``, ``over_60_s``,
+        ``peers``, ``outcomes`` (per call, by result name), ``upload_by_mode`` (the
+        upload's results per hostile mode), ``tracebacks``, ``over_60_s``,
         ``over_deadline`` (a call over its stated deadline plus the slack),
         ``wrong_successes``, ``max_rss_mb`` against ``rss_limit_mb``, the largest
         ratio of a call's time to its stated deadline, and examples of every problem.
 
     """
-    by_call = {}
+    by_call, by_mode = {}, {}
     over, wrong, ratios = [], [], []
     for o in outcomes:
+        if o.calls:
+            modes = by_mode.setdefault(o.config.mode, {})
+            modes[o.calls[0].result] = modes.get(o.calls[0].result, 0) + 1
         for c in o.calls:
             names = by_call.setdefault(c.call, {})
             names[c.result] = names.get(c.result, 0) + 1
@@ -494,6 +498,7 @@ def summarize(outcomes):
         'peers': len(outcomes),
         'calls': sum(len(o.calls) for o in outcomes),
         'outcomes': by_call,
+        'upload_by_mode': by_mode,
         'tracebacks': len(tracebacks),
         'over_60_s': len(slow),
         'over_deadline': len(over),

@@ -64,3 +64,21 @@ def test_hostile_peers_never_traceback_succeed_wrongly_or_overrun():
     assert all(r != 'ok' for m, r in results.items()
                if m in ('stuck_at_seq', 'upload_garbage', 'never_ack', 'fail_at_seq')), results
     assert summary['max_rss_mb'] < fk.RSS_LIMIT_MB
+
+
+def test_a_verify_that_misses_a_difference_is_a_wrong_success(monkeypatch):
+    from dataclasses import replace
+
+    from agwo_planner.mavlink import uploader
+
+    real = uploader.compare_missions
+    monkeypatch.setattr(uploader, 'compare_missions',
+                        lambda *a, **kw: replace(real(*a, **kw), ok=True, mismatches=()))
+    config = fk.PeerConfig('altered', {'ardupilot': False, 'seed': 1,
+                                       'download_fault': 'altered', 'download_fault_seq': 2},
+                           0.0, 5, {'timeout_s': 0.3, 'item_timeout_s': 0.3,
+                                    'download_item_timeout_s': 0.1, 'retries': 2,
+                                    'attempts': 2}, 0.0, 5, 1, 'altered')
+    upload = fk.drive(config)[0]
+    assert upload.result == 'ok' and upload.wrong_success
+    assert 'item 2 back altered' in upload.error
