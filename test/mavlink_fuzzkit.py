@@ -39,7 +39,7 @@ RESULT_CODES = tuple(range(16)) + (200,)
 MODES = ('cooperative', 'stuck_at_seq', 'download_count', 'bad_item', 'wrong_seq',
          'garbage', 'altered', 'upload_garbage', 'mute_mission', 'count_result',
          'fail_at_seq', 'never_ack', 'silent_after_seq', 'premature_ack',
-         'unsupported_frame', 'state_silent', 'boot_window')
+         'unsupported_frame', 'state_silent', 'boot_window', 'download_result')
 
 
 @dataclass
@@ -126,8 +126,8 @@ def peer_configs(n, seed):
             peer['download_fault_seq'] = seq
         elif mode in ('upload_garbage', 'mute_mission', 'premature_ack', 'state_silent'):
             peer[mode] = True
-        elif mode == 'count_result':
-            peer['count_result'] = int(rng.choice(RESULT_CODES))
+        elif mode in ('count_result', 'download_result'):
+            peer[mode] = int(rng.choice(RESULT_CODES))
         elif mode == 'fail_at_seq':
             peer['fail_at_seq'] = seq
             peer['fail_result'] = int(rng.choice(RESULT_CODES))

@@ -230,6 +230,8 @@ class FakeAutopilot(threading.Thread):
         ``download_fault_seq`` comes back valid but 1000e-7 degrees further north).
     download_fault_seq : int
         Item the ``'bad_item'`` fault hits.
+    download_result : int, optional
+        Hostile download: answer MISSION_REQUEST_LIST with this MISSION_ACK code.
     upload_garbage : bool
         Hostile upload: answer MISSION_COUNT (and then periodically) with random bytes,
         requests for an out-of-range seq, another mission type and another GCS, never
@@ -287,6 +289,7 @@ class FakeAutopilot(threading.Thread):
                  stream_home=False, state_silent=False, boot_window_s=0.0,
                  boot_nospace_s=None, alt_readback='truncate', stuck_at_seq=None,
                  download_count=None, download_fault=None, download_fault_seq=2,
+                 download_result=None,
                  upload_garbage=False, mute_mission=False,
                  supported_frames=None, count_result=None, fail_at_seq=None,
                  fail_result=MAV_MISSION_ERROR, never_ack=False, silent_after_seq=None,
@@ -321,6 +324,7 @@ class FakeAutopilot(threading.Thread):
             raise ValueError(f'unknown download_fault {download_fault!r}')
         self.download_fault = download_fault
         self.download_fault_seq = download_fault_seq
+        self.download_result = download_result
         self.upload_garbage = upload_garbage
         self.mute_mission = mute_mission
         self.first_heartbeat = None     # monotonic time of the first heartbeat sent
@@ -629,6 +633,8 @@ class FakeAutopilot(threading.Thread):
             self._on_count(msg)
         elif kind == 'MISSION_ITEM_INT':
             self._on_item(msg)
+        elif kind == 'MISSION_REQUEST_LIST' and self.download_result is not None:
+            self._ack(self.download_result)
         elif kind == 'MISSION_REQUEST_LIST':
             count = len(self.mission) if self.download_count is None else self.download_count
             self._send('mission_count', target_system=255, target_component=190, count=count,
