@@ -81,8 +81,15 @@ class PeerOutcome:
     stderr: str = ''
 
     @property
+    def timed_out(self):
+        """Return whether the wall-clock alarm stopped the child (a hang)."""
+        return self.exit_code == -signal.SIGALRM
+
+    @property
     def traceback(self):
         """Return whether a call raised something other than a MissionUploadError."""
+        if self.timed_out:
+            return False
         return self.exit_code != 0 or len(self.calls) < 3 or any(
             c.result == 'TRACEBACK' for c in self.calls)
 
@@ -384,7 +391,7 @@ def run_peer(config, *, wall_s=WALL_S, as_limit=AS_LIMIT):
     Run :func:`drive` for one peer in a forked child and return its :class:`PeerOutcome`.
 
     The child sets ``RLIMIT_AS`` to ``as_limit`` and a ``wall_s`` alarm (which kills it:
-    a hang shows as a missing call and a non-zero exit), and writes its call outcomes
+    a hang shows as exit code ``-SIGALRM`` and missing calls), and writes its call outcomes
     as JSON lines to a pipe.
 
     Parameters
@@ -413,6 +420,7 @@ def run_peer(config, *, wall_s=WALL_S, as_limit=AS_LIMIT):
             os.dup2(devnull, 1)
             os.dup2(devnull, 2)
             resource.setrlimit(resource.RLIMIT_AS, (as_limit, as_limit))
+            signal.signal(signal.SIGALRM, signal.SIG_DFL)     # not pytest-timeout's handler
             signal.alarm(int(wall_s))
             with io.open(write_fd, 'w', encoding='utf-8', closefd=False) as out:
                 for call in drive(config):
@@ -478,7 +486,7 @@ def summarize(outcomes):
                 wrong.append((o, c))
             ratios.append((c.seconds / c.deadline_s, o, c))
     tracebacks = [o for o in outcomes if o.traceback]
-    slow = [o for o in outcomes if o.seconds > 60.0 or o.exit_code != 0]
+    slow = [o for o in outcomes if o.seconds > 60.0 or o.timed_out]
     max_rss = max((o.max_rss_mb for o in outcomes), default=0.0)
     worst = max(ratios, key=lambda r: r[0], default=None)
 

@@ -82,3 +82,11 @@ def test_a_verify_that_misses_a_difference_is_a_wrong_success(monkeypatch):
     upload = fk.drive(config)[0]
     assert upload.result == 'ok' and upload.wrong_success
     assert 'item 2 back altered' in upload.error
+
+
+def test_the_wall_clock_guard_stops_a_child_and_counts_it():
+    stuck = next(c for c in fk.peer_configs(len(fk.MODES), 0) if c.mode == 'stuck_at_seq')
+    assert fk.stated_deadlines(stuck)['upload'] > 1.5        # it would run past the alarm
+    outcome = fk.run_peer(stuck, wall_s=1)
+    assert outcome.timed_out and not outcome.traceback and len(outcome.calls) < 3
+    assert fk.summarize([outcome])['over_60_s'] == 1
