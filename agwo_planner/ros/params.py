@@ -22,6 +22,7 @@ import math
 from typing import Optional, Tuple
 
 from agwo_planner.env.model import GaussianPeak, NoFlyZone
+from agwo_planner.limits import MAX_POP_SIZE, MAX_SEARCH_SAMPLES, MAX_WAYPOINTS
 from agwo_planner.optim.registry import REGISTRY
 from agwo_planner.planning.planner import (ENCODING_CHOICES, MAX_ROUTE_WAYPOINTS,
                                            MIN_ROUTE_WAYPOINTS, PlannerConfig, POLISHES,
@@ -159,7 +160,7 @@ _SPECS = (
           constraints='one of ' + ', '.join(sorted(REGISTRY))),
     _Spec('preset', _planner_default('preset'), 'corrected or paper (published MATLAB code) '
           'variants of the GWO family.', constraints='one of corrected, paper'),
-    _Spec('pop_size', _planner_default('pop_size'), 'Population size.', 4, 100000),
+    _Spec('pop_size', _planner_default('pop_size'), 'Population size.', 4, MAX_POP_SIZE),
     _Spec('max_iter', _planner_default('max_iter'), 'Iterations per plan.', 1, 10000000),
     _Spec('seed', -1, 'Optimizer seed; -1 draws one per plan (reported in the status).', -1,
           _INT32_MAX),
@@ -167,7 +168,8 @@ _SPECS = (
           'seconds; 0 = unlimited.', 0.0, 3600.0),
     _Spec('max_nfev', 0, 'Cost evaluation budget; 0 = unlimited.', 0, _INT32_MAX),
     _Spec('n_waypoints', 0, 'Free waypoints of the encoding; 0 = from the shape of the route '
-          f'({MIN_ROUTE_WAYPOINTS} to {MAX_ROUTE_WAYPOINTS}; 8 with seeding none).', 0, 1000),
+          f'({MIN_ROUTE_WAYPOINTS} to {MAX_ROUTE_WAYPOINTS}; 8 with seeding none).', 0,
+          MAX_WAYPOINTS),
     _Spec('encoding', _planner_default('encoding'), 'Decision-vector encoding of a path: auto '
           '(stations, or free3d when the route turns back), stations or free3d.',
           constraints='one of ' + ', '.join(ENCODING_CHOICES)),
@@ -202,7 +204,7 @@ _SPECS = (
     _Spec('ceiling_m', 0.0, 'Altitude ceiling in metres (also the height of the walls that '
           'make blocked cells impassable); 0 = automatic.', 0.0, _BIG),
     _Spec('search_samples', _planner_default('search_samples'), 'Samples per path during the '
-          'search.', 8, 100000),
+          'search.', 8, MAX_SEARCH_SAMPLES),
     _Spec('search_margin_m', _planner_default('search_margin_m'), 'Extra clearance required '
           'during the search in metres.', 0.0, _BIG),
     _Spec('candidates_to_verify', _planner_default('candidates_to_verify'), 'Best distinct '
