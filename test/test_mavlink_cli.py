@@ -164,7 +164,8 @@ def test_bad_input_and_failures_exit_codes(tmp_path):
               '--out', str(tmp_path / 'x.wp')]
     assert _run(['mission', 'export', '--plan', str(tmp_path / 'missing.json'), '--format',
                  'wpl', '--out', 'x'])[0] == 2
-    assert _run(['mission', 'upload', '--plan', plan, '--url', 'udpout:x:1'])[0] == 2  # argparse
+    assert _run(['mission', 'upload', '--plan', plan, '--url', 'udpout:x:1',
+                 '--autopilot', 'nope'])[0] == 2  # argparse
     assert _run(export + ['--speed', '-3'])[0] == 2
     no_origin = _write_plan(tmp_path, 'no_origin.json', origin=None)
     code, _, err = _run(['mission', 'export', '--plan', no_origin, '--format', 'wpl', '--out',

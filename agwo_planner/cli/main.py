@@ -8,8 +8,10 @@ Each subcommand lives in its own module that exposes ``add_parser(subparsers)``;
 as the parser default.  To add a subcommand, append its module to
 ``SUBCOMMAND_MODULES``.
 
-Exit codes: 0 success, 2 bad input: argparse errors, every ``ValueError`` raised by
-the library, files that cannot be read or written (``OSError``), and inputs too large
+Exit codes, the same for every subcommand: 0 success; 1 no safe path, a refused or
+unverifiable mission, or a vehicle that refused or did not answer; 2 bad input: argparse
+errors, every ``ValueError`` raised by the library (also a connection URL that cannot be
+opened), files that cannot be read or written (``OSError``), and inputs too large
 or too deep to handle (``MemoryError``, ``OverflowError``, ``RecursionError``; the
 stated limits of :mod:`agwo_planner.limits` refuse them before work starts), each
 reported as one line on stderr without a traceback.
@@ -17,7 +19,9 @@ reported as one line on stderr without a traceback.
 
 import argparse
 import importlib
+import os
 from pathlib import Path
+import re
 import sys
 import tempfile
 
@@ -32,6 +36,56 @@ SUBCOMMAND_MODULES = (
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
+#: A value such as ``-10.5,105.6,300`` or ``-5``: numbers (with commas), not an option.
+_NEGATIVE_VALUE = re.compile(r'^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(,[-+]?[\d.eE+-]*)*$')
+#: Data folder of a source checkout (``../shared/data`` next to the repository), searched
+#: after ``AGWO_DATA_DIR`` for rasters such as the Christmas DEM.
+_CHECKOUT_DATA_DIR = Path(__file__).resolve().parents[2].parent / 'shared' / 'data'
+
+
+def join_negative_values(argv):
+    """
+    Return ``argv`` with ``--option -10.5,105.6,300`` written as ``--option=-10.5,...``.
+
+    argparse takes a value that starts with a minus sign for an option unless it is a
+    single plain number, so every southern latitude and western longitude after
+    ``--start-geo``, ``--goal-geo`` or ``--origin`` would need the ``=`` form; numbers
+    (and comma-separated lists of numbers) after a long option are joined to it here.
+
+    Parameters
+    ----------
+    argv : list of str
+        Command-line arguments without the program name.
+
+    Returns
+    -------
+    list of str
+        The arguments, values joined to their options.
+
+    """
+    out = []
+    for arg in argv:
+        prev = out[-1] if out else ''
+        if (_NEGATIVE_VALUE.match(arg) and prev.startswith('--') and '=' not in prev
+                and prev != '--'):
+            out[-1] = f'{prev}={arg}'
+        else:
+            out.append(arg)
+    return out
+
+
+def default_data_dirs():
+    """
+    Append the source checkout's ``../shared/data`` to ``AGWO_DATA_DIR`` when it exists.
+
+    Folders already in ``AGWO_DATA_DIR`` are searched first, so a user setting wins.
+    """
+    folder = _CHECKOUT_DATA_DIR
+    if not folder.is_dir():
+        return
+    current = [f for f in os.environ.get('AGWO_DATA_DIR', '').split(os.pathsep) if f]
+    if str(folder) not in current:
+        os.environ['AGWO_DATA_DIR'] = os.pathsep.join(current + [str(folder)])
 
 
 def build_parser():
@@ -68,10 +122,12 @@ def main(argv=None):
     Returns
     -------
     int
-        0 on success, 2 on bad input.
+        0 on success, 1 on no safe path or a refused mission, 2 on bad input.
 
     """
     parser = build_parser()
+    default_data_dirs()
+    argv = join_negative_values(sys.argv[1:] if argv is None else list(argv))
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:               # --help, --version and argparse errors

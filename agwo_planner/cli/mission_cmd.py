@@ -3,11 +3,15 @@
 """
 ``agwo mission``: turn a plan file into a MAVLink mission, export it, upload it.
 
-* ``agwo mission upload --plan plan.json --url udpout:127.0.0.1:14550 --autopilot
-  ardupilot|px4 [--origin lat,lon,alt] [--alt-frame relative|absolute|terrain]
+* ``agwo mission upload --plan plan.json --url udpout:127.0.0.1:14550 [--autopilot
+  ardupilot|px4] [--origin lat,lon,alt] [--alt-frame relative|absolute|terrain]
   [--end return|rtl|land|none] [--speed m/s] [--clear] [--start] [--json FILE]``
-* ``agwo mission download --url ... [--out FILE]``
-* ``agwo mission export --plan plan.json --format qgc-plan|wpl --out FILE [--json FILE]``
+* ``agwo mission download --url ... [--out FILE] [--format qgc-plan|wpl]``
+* ``agwo mission export --plan plan.json --out FILE [--format qgc-plan|wpl] [--json FILE]``
+
+``--format`` defaults to the output file's extension in export and download alike:
+``.plan`` and ``.json`` are QGroundControl plan files (JSON), ``.waypoints`` and ``.txt``
+QGC WPL 110 text (MAVProxy ``wp load``); any other extension needs ``--format``.
 
 What flies is what was verified: the dense path is thinned within a horizontal and a
 vertical deviation bound, and the thinned polyline, flown as straight legs with a
@@ -18,12 +22,15 @@ column at home (the vehicle's, on upload), the leg to the first waypoint, and th
 action (``return``: a planned return path; ``rtl``: the autopilot's return at its RTL
 altitude; ``land``; ``none``: hold at the goal).  Exit codes: 0 success; 1 failure
 (failed plan, unsafe or unverifiable mission or flight, home too far, upload rejected or
-timed out); 2 bad input (message on stderr, no traceback).  pymavlink is imported only
+timed out, no heartbeat); 2 bad input, also a connection URL that cannot be opened
+(message on stderr, no traceback).  pymavlink is imported only
 when a command needs the link.
 """
 
 import argparse
+import contextlib
 import functools
+import io
 import json
 import math
 import sys
@@ -52,6 +59,9 @@ COMMAND_NAMES = {MAV_CMD_NAV_WAYPOINT: 'NAV_WAYPOINT', MAV_CMD_NAV_TAKEOFF: 'NAV
                  MAV_CMD_NAV_LAND: 'NAV_LAND', MAV_CMD_NAV_RETURN_TO_LAUNCH: 'NAV_RTL',
                  MAV_CMD_DO_CHANGE_SPEED: 'DO_CHANGE_SPEED'}
 FORMATS = ('qgc-plan', 'wpl')
+#: ``--format`` from the output file's extension (export and download).
+FORMAT_BY_EXTENSION = {'.plan': 'qgc-plan', '.json': 'qgc-plan', '.waypoints': 'wpl',
+                       '.txt': 'wpl'}
 _URL_PREFIXES = ('udpin:', 'udpout:', 'udp:', 'udpbcast:', 'tcp:', 'tcpin:', '/dev/', 'COM')
 
 
@@ -206,19 +216,48 @@ def _count(text):
     return value
 
 
-def _add_build_options(parser, *, autopilot_required):
+def output_format(path, fmt):
+    """
+    Return the mission file format: ``fmt``, else the one of ``path``'s extension.
+
+    Parameters
+    ----------
+    path : str
+        The output file.
+    fmt : str or None
+        ``--format`` as given.
+
+    Returns
+    -------
+    str
+        ``'qgc-plan'`` or ``'wpl'``.
+
+    Raises
+    ------
+    _Exit
+        Code 2 when neither ``fmt`` nor the extension names a format.
+
+    """
+    if fmt is not None:
+        return fmt
+    ext = '.' + str(path).rsplit('.', 1)[-1].lower() if '.' in str(path) else ''
+    if ext not in FORMAT_BY_EXTENSION:
+        known = ', '.join(f'{e} ({f})' for e, f in FORMAT_BY_EXTENSION.items())
+        raise _Exit(EXIT_BAD_INPUT, f'--format is needed for {path!r}: the extension does not '
+                                    f'name a format (known: {known})')
+    return FORMAT_BY_EXTENSION[ext]
+
+
+def _add_build_options(parser):
     parser.add_argument('--plan', required=True, metavar='FILE',
                         help='plan JSON written by "agwo plan --json"')
-    parser.add_argument('--autopilot', required=autopilot_required,
-                        choices=[a.value for a in Autopilot],
-                        default=None if autopilot_required else Autopilot.ARDUPILOT.value,
+    parser.add_argument('--autopilot', choices=[a.value for a in Autopilot],
+                        default=Autopilot.ARDUPILOT.value,
                         help='autopilot flavour: ardupilot (home at seq 0, takeoff at seq 1) '
-                             'or px4 (no home slot)'
-                             + ('' if autopilot_required else '; default ardupilot'))
+                             'or px4 (no home slot); default ardupilot')
     parser.add_argument('--origin', type=_geo, metavar='LAT,LON,ALT',
                         help='geodetic origin of the map frame, ALT = AMSL altitude of map '
-                             "z = 0 (default: the plan's); write --origin=-35.36,149.16,584 "
-                             'for a negative latitude')
+                             "z = 0 (default: the plan's), e.g. --origin -35.36,149.16,584")
     parser.add_argument('--alt-frame', choices=[f.value for f in AltFrame],
                         default=AltFrame.RELATIVE.value,
                         help='altitude reference: relative (to home, default), absolute '
@@ -232,7 +271,8 @@ def _add_build_options(parser, *, autopilot_required):
                              'land (at the goal: descent and landing spot verified) or none '
                              '(the vehicle holds at the last waypoint)')
     parser.add_argument('--speed', type=_positive, metavar='M/S',
-                        help='ground speed set by DO_CHANGE_SPEED after takeoff')
+                        help='ground speed set by DO_CHANGE_SPEED after takeoff (default: '
+                             "none, the autopilot's own speed)")
     parser.add_argument('--max-items', type=int, default=DEFAULT_MAX_ITEMS,
                         help=f'largest number of mission items (default {DEFAULT_MAX_ITEMS})')
     parser.add_argument('--max-dev-h', type=_nonnegative, default=DEFAULT_MAX_DEVIATION_H_M,
@@ -267,7 +307,8 @@ def _add_link_options(parser):
     parser.add_argument('--timeout', type=_positive, default=1.5, metavar='S',
                         help='protocol timeout before a re-send (default 1.5)')
     parser.add_argument('--item-timeout', type=_positive, default=1.5, metavar='S',
-                        help='wait for the next item request during upload (default 1.5)')
+                        help='wait for the next item: its request on upload, the item itself '
+                             'on download (default 1.5)')
     parser.add_argument('--retries', type=_count, default=5,
                         help='re-sends per message (default 5)')
     parser.add_argument('--heartbeat-timeout', type=_positive, default=10.0, metavar='S',
@@ -298,7 +339,7 @@ def add_parser(subparsers):
 
     up = actions.add_parser('upload', help='upload a plan as a mission, download it back '
                                            'and compare')
-    _add_build_options(up, autopilot_required=True)
+    _add_build_options(up)
     _add_link_options(up)
     up.add_argument('--max-home-offset', type=_nonnegative, default=DEFAULT_MAX_HOME_OFFSET_M,
                     metavar='M', help="largest horizontal distance of the vehicle's home from "
@@ -320,21 +361,24 @@ def add_parser(subparsers):
     _add_link_options(down)
     down.add_argument('--autopilot', choices=[a.value for a in Autopilot],
                       help='flavour (default from the heartbeat)')
-    down.add_argument('--out', metavar='FILE', help='write the mission to FILE')
+    down.add_argument('--out', metavar='FILE',
+                      help='write the mission to FILE (default: print the table only)')
     down.add_argument('--format', choices=FORMATS,
-                      help='file format (default from the extension: .plan is qgc-plan, '
-                           'anything else wpl)')
+                      help='file format (default from the extension: .plan/.json qgc-plan, '
+                           '.waypoints/.txt wpl)')
     down.set_defaults(func=run_download)
 
     exp = actions.add_parser('export', help='write a plan as a QGC .plan or WPL file')
-    _add_build_options(exp, autopilot_required=False)
+    _add_build_options(exp)
     exp.add_argument('--home-alt', type=_finite, metavar='M',
                      help='ground altitude AMSL at home (the start; default: the origin '
                           'altitude + the DEM, else the fused terrain, under the start)')
     exp.add_argument('--rtl-alt', type=_nonnegative, metavar='M',
                      help="the vehicle's RTL altitude above home (RTL_ALT / 100 or "
-                          'RTL_RETURN_ALT); required for --end rtl')
-    exp.add_argument('--format', required=True, choices=FORMATS, help='file format')
+                          'RTL_RETURN_ALT); required for --end rtl (default: none)')
+    exp.add_argument('--format', choices=FORMATS,
+                     help='file format (default from the extension: .plan/.json qgc-plan, '
+                          '.waypoints/.txt wpl)')
     exp.add_argument('--out', required=True, metavar='FILE', help='output file')
     exp.set_defaults(func=run_export)
     return parser
@@ -581,8 +625,10 @@ def _run_link(args, job, err):
     from agwo_planner.mavlink import uploader
 
     _check_url(args.url)
+    noise = io.StringIO()
     try:
-        conn = uploader.connect(args.url)
+        with contextlib.redirect_stdout(noise):     # pymavlink prints its connect retries
+            conn = uploader.connect(args.url)
     except (OSError, ValueError) as exc:
         raise _Exit(EXIT_BAD_INPUT, f'cannot open {args.url}: {exc}') from None
     cancel = threading.Event()
@@ -749,9 +795,9 @@ def run_download(args, *, out=None, err=None):
 
 
 def _download(args, *, out, err):
-    fmt = args.format
-    if args.out and fmt is None:
-        fmt = 'qgc-plan' if args.out.lower().endswith('.plan') else 'wpl'
+    fmt = output_format(args.out, args.format) if args.out else None
+    if args.out:
+        _check_writable(args.out)
 
     def job(conn, cancel, progress):
         from agwo_planner.mavlink import uploader
@@ -761,6 +807,7 @@ def _download(args, *, out, err):
                                          timeout_s=kw['heartbeat_timeout_s'],
                                          cancel_event=cancel)
         items, stats = uploader.download_mission(conn, target=target, timeout_s=kw['timeout_s'],
+                                                 item_timeout_s=kw['item_timeout_s'],
                                                  retries=kw['retries'], progress=progress,
                                                  cancel_event=cancel)
         return target, items, stats
@@ -815,7 +862,18 @@ def run_export(args, *, is_safe=None, out=None, err=None):
     return _guarded(_export, args, out, err, is_safe=is_safe)
 
 
+def _check_writable(target):
+    from agwo_planner.cli.main import check_output_file
+
+    try:
+        check_output_file(target, '--out')
+    except ValueError as exc:
+        raise _Exit(EXIT_BAD_INPUT, str(exc)) from None
+
+
 def _export(args, *, out, err, is_safe):
+    fmt = output_format(args.out, args.format)
+    _check_writable(args.out)
     ctx = _context(args, is_safe)
     start = ctx['plan']['path'][0]
     ground = _ground_z(ctx, start[:2])
@@ -834,13 +892,13 @@ def _export(args, *, out, err, is_safe):
     mission = verified.mission
     _describe_mission(ctx['plan'], verified, args, out)
     try:
-        write_mission_file(args.out, mission.items, fmt=args.format,
+        write_mission_file(args.out, mission.items, fmt=fmt,
                            autopilot=mission.autopilot, home=mission.home,
                            hover_speed_m_s=mission.speed_m_s)
     except OSError as exc:
         raise _Exit(EXIT_BAD_INPUT, f'cannot write {args.out}: {exc.strerror}') from None
     _write_report(args, verified.report())
-    print(f'wrote {args.out} ({args.format}, {len(mission.items)} items)', file=out)
+    print(f'wrote {args.out} ({fmt}, {len(mission.items)} items)', file=out)
     return EXIT_OK
 
 
@@ -869,8 +927,11 @@ def main(argv=None, *, is_safe=None, out=None, err=None):
     subparsers = parser.add_subparsers(dest='command', metavar='COMMAND')
     subparsers.required = True
     add_parser(subparsers)
+    from agwo_planner.cli.main import default_data_dirs, join_negative_values
+
+    default_data_dirs()
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(join_negative_values(sys.argv[1:] if argv is None else argv))
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     kwargs = {'out': out, 'err': err}

@@ -48,10 +48,13 @@ def add_plan_arguments(parser):
 
     """
     source = parser.add_argument_group('problem')
-    source.add_argument('--scenario', metavar='FILE',
-                        help='scenario YAML (default: the embedded paper scenario)')
+    source.add_argument('--scenario', metavar='FILE|NAME',
+                        help='scenario YAML, or a packaged scenario name: paper, christmas '
+                             '(default: paper, the embedded paper scenario)')
     source.add_argument('--dem', metavar='RASTER',
-                        help='plan on a DEM raster (GeoTIFF ...) instead of a scenario')
+                        help='plan on a DEM raster (GeoTIFF ...) instead of a scenario; a '
+                             'relative name not found here is looked up in AGWO_DATA_DIR and '
+                             "a source checkout's ../shared/data")
     source.add_argument('--start', metavar='X,Y,Z', help='start in map metres')
     source.add_argument('--goal', metavar='X,Y,Z', help='goal in map metres')
     source.add_argument('--start-geo', metavar='LAT,LON,ALT',
@@ -147,7 +150,7 @@ def load_problem(args):
         On conflicting or invalid options, or a bad scenario/raster.
 
     """
-    from agwo_planner.env.scenario import load_scenario, packaged_scenario_path
+    from agwo_planner.env.scenario import load_scenario
     from agwo_planner.limits import MAX_ABS_M
 
     if args.scenario and args.dem:
@@ -158,14 +161,15 @@ def load_problem(args):
     if args.dem:
         from agwo_planner.env.raster import load_raster
 
-        raster = load_raster(args.dem)
-        env = raster.environment(h_min=args.h_min, name=Path(args.dem).stem)
+        dem = resolve_data_file(args.dem)
+        raster = load_raster(dem)
+        env = raster.environment(h_min=args.h_min, name=Path(dem).stem)
         georef = raster.georef
         start = goal = None
         options = {}
-        source = {'dem': str(Path(args.dem).resolve()), 'h_min': args.h_min}
+        source = {'dem': str(Path(dem).resolve()), 'h_min': args.h_min}
     else:
-        path = args.scenario or packaged_scenario_path('paper')
+        path = resolve_scenario(args.scenario)
         scenario = load_scenario(path)
         env, start, goal = scenario.environment, scenario.start, scenario.goal
         georef = scenario.georef
@@ -181,6 +185,66 @@ def load_problem(args):
         if value is not None:
             options[key] = value
     return env, start, goal, options, source
+
+
+def resolve_data_file(name):
+    """
+    Return ``name`` if it is a file, else the first folder of ``AGWO_DATA_DIR`` holding it.
+
+    Parameters
+    ----------
+    name : str
+        A raster file name (``--dem``), absolute or relative.
+
+    Returns
+    -------
+    str
+        The file to read (``name`` itself when it is nowhere else, so that the raster
+        reader reports it missing).
+
+    """
+    import os
+
+    if Path(name).is_file() or Path(name).is_absolute():
+        return name
+    for folder in os.environ.get('AGWO_DATA_DIR', '').split(os.pathsep):
+        if folder and (Path(folder) / name).is_file():
+            return str(Path(folder) / name)
+    return name
+
+
+def resolve_scenario(name):
+    """
+    Return the scenario file for ``--scenario``: a file, else a packaged scenario name.
+
+    Parameters
+    ----------
+    name : str or None
+        A file name, or ``paper`` / ``christmas`` (with or without ``.yaml``); None is
+        the paper scenario.
+
+    Returns
+    -------
+    pathlib.Path
+        The file to load.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is neither an existing file nor a packaged scenario.
+
+    """
+    from agwo_planner.env.scenario import packaged_scenario_path
+
+    if name is None:
+        return packaged_scenario_path('paper')
+    if Path(name).is_file() or Path(name).parent != Path('.'):
+        return Path(name)
+    try:
+        return packaged_scenario_path(name)
+    except ValueError:
+        raise ValueError(f'--scenario: no file {name!r} and no packaged scenario of that '
+                         'name (packaged: christmas, paper)') from None
 
 
 def _end_point(local, geo, default, georef, role):

@@ -25,7 +25,8 @@ from agwo_planner.planning.cost import (CostWeights, FUEL, guard_radius, LENGTH,
 from agwo_planner.planning.encoding import (DEFAULT_WAYPOINTS, ENCODINGS, PathEncoding,
                                             sample_spline)
 from agwo_planner.planning.route import DEFAULT_MAX_CELLS, find_routes, MAX_CELLS, NO_ROUTE
-from agwo_planner.planning.verify import (check_endpoint, INVALID_PATH, OK, verify_path)
+from agwo_planner.planning.verify import (CEILING, check_endpoint, INVALID_PATH, OK,
+                                          verify_path)
 import numpy as np
 from scipy.optimize import minimize
 
@@ -447,6 +448,11 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
         failure = check_endpoint(env, point, config.d_t_min, role)
         if failure is not None:
             return _failed(failure.code, failure.reason, failure.where, t0, **base)
+        if config.ceiling_m is not None and float(point[2]) > config.ceiling_m:
+            # fail fast: no path can start or end above the ceiling
+            return _failed(CEILING, f'{role} altitude {float(point[2]):.1f} m exceeds the '
+                           f'ceiling {config.ceiling_m:.1f} m', tuple(float(v) for v in point),
+                           t0, **base)
     start = np.asarray(start, dtype=float).reshape(3)
     goal = np.asarray(goal, dtype=float).reshape(3)
     if math.hypot(*(goal[:2] - start[:2])) < env.terrain.cell_size:
@@ -557,13 +563,13 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
                 break
         if best is not None:
             x, knots, dense, report = best
-            parts = cost.breakdown(x[None])[0]
+            parts = [float(v) for v in cost.breakdown(x[None])[0]]     # plain floats
             return PlanResult(
                 True, OK, '', None, dense, knots,
                 {'total': parts[FUEL] + parts[THREAT], 'fuel': parts[FUEL],
                  'threat': parts[THREAT], 'penalty': parts[PENALTY],
                  'objective': parts[TOTAL], 'search_length_m': parts[LENGTH]},
-                report.length_m, report.min_clearance_m, nit, nfev,
+                float(report.length_m), float(report.min_clearance_m), nit, nfev,
                 time.perf_counter() - t0, history=np.array(history),
                 verification=_verification_stats(report, round_index),
                 polish_nfev=polish_nfev, **base)
