@@ -21,8 +21,9 @@ def add_parser(subparsers):
     parser = subparsers.add_parser(
         'demo', help='plan the embedded paper scenario, write plan.json and figures',
         description='Plan the embedded paper scenario (S(0, 10, 3) km -> G(21, 10, 2) km) with '
-                    'the default optimizer (AGWO_3, corrected), print the cost breakdown and '
-                    'write plan.json and the 3-D, top-view and convergence figures.')
+                    'the default optimizer (route-seeded AGWO_2R, corrected), print the cost '
+                    'breakdown and write plan.json and the 3-D, top-view, altitude-profile and convergence '
+                    'figures.')
     parser.add_argument('--out', default='out', help='output folder (default: out)')
     parser.add_argument('--seed', type=int, default=1, help='random seed (default 1)')
     parser.set_defaults(func=run_demo)
@@ -48,9 +49,10 @@ def run_demo(args):
     check_output_dir(args.out, '--out')
     out = Path(args.out)
     out.mkdir(exist_ok=True)                # the folder the user asked for, not its parents
-    plan_args = argparse.Namespace(
-        scenario=None, dem=None, start=None, goal=None, start_geo=None, goal_geo=None,
-        h_min=0.0, algorithm=None, preset=None, seed=args.seed, iters=None, pop=None,
-        waypoints=None, encoding=None, time_budget=None, json=str(out / 'plan.json'),
-        plot=str(out), quiet=False)
+    # the plan command's own parser fills every option with its default, so a new plan
+    # option cannot break the demo
+    parser = argparse.ArgumentParser(prog='agwo demo')
+    plan_cmd.add_plan_arguments(parser)
+    plan_args = parser.parse_args(['--seed', str(args.seed), '--json', str(out / 'plan.json'),
+                                   '--plot', str(out)])
     return plan_cmd.run_plan(plan_args)

@@ -55,22 +55,31 @@ def add_plan_arguments(parser):
                         help='plan on a DEM raster (GeoTIFF ...) instead of a scenario; a '
                              'relative name not found here is looked up in AGWO_DATA_DIR and '
                              "a source checkout's ../shared/data")
-    source.add_argument('--start', metavar='X,Y,Z', help='start in map metres')
-    source.add_argument('--goal', metavar='X,Y,Z', help='goal in map metres')
+    source.add_argument('--start', metavar='X,Y,Z',
+                        help="start in map metres, Z the altitude in the map frame (above the "
+                             "DEM's datum, not above the ground; default: the scenario's)")
+    source.add_argument('--goal', metavar='X,Y,Z',
+                        help="goal in map metres (default: the scenario's)")
     source.add_argument('--start-geo', metavar='LAT,LON,ALT',
-                        help='start in WGS84 degrees and metres (georeferenced rasters)')
+                        help='start in WGS84 degrees and metres (georeferenced rasters), e.g. '
+                             '-10.5044,105.6152,230')
     source.add_argument('--goal-geo', metavar='LAT,LON,ALT', help='goal in WGS84')
     source.add_argument('--h-min', type=float, default=0.0,
-                        help='minimum flight altitude H_min added to the DEM (eq. 1), metres')
+                        help='minimum flight altitude H_min added to the DEM (eq. 1), metres '
+                             '(default 0; with --dem only)')
     opt = parser.add_argument_group('optimizer')
     # the defaults below are PlannerConfig's (test_cli_plan checks them); the planner
     # itself is imported only when a plan runs, to keep 'agwo --help' fast
-    opt.add_argument('--algorithm', help='registered optimizer (default agwo2r; '
-                     'a scenario file may name its own, the packaged ones name agwo3)')
-    opt.add_argument('--preset', choices=('corrected', 'paper'), help='GWO-family preset')
+    opt.add_argument('--algorithm', help='registered optimizer (default agwo2r, or the '
+                     "scenario file's algorithm)")
+    opt.add_argument('--preset', choices=('corrected', 'paper'),
+                     help='GWO-family preset (default corrected; paper = the published code '
+                          'with its defects)')
     opt.add_argument('--seed', type=int, help='random seed (default: drawn and reported)')
-    opt.add_argument('--iters', type=int, help='iterations (paper: 500)')
-    opt.add_argument('--pop', type=int, help='population size (paper: 30)')
+    opt.add_argument('--iters', type=int,
+                     help="iterations (default: the scenario's, else 500 as in the paper)")
+    opt.add_argument('--pop', type=int,
+                     help="population size (default: the scenario's, else 30 as in the paper)")
     opt.add_argument('--waypoints', type=int,
                      help='free waypoints of the encoding (default: from the route shape, '
                           '4-32; 8 with --seeding none)')
@@ -90,11 +99,15 @@ def add_plan_arguments(parser):
                           'powell with route seeding, off without)')
     opt.add_argument('--polish-nfev', type=int, metavar='N',
                      help='evaluation budget of the polish (default 1000)')
-    opt.add_argument('--time-budget', type=float, metavar='S', help='wall-clock budget')
+    opt.add_argument('--time-budget', type=float, metavar='S',
+                     help='wall-clock budget in seconds (default: none, the iterations bound '
+                          'the run)')
     out = parser.add_argument_group('output')
-    out.add_argument('--json', metavar='FILE', help='write the PlanResult as JSON')
+    out.add_argument('--json', metavar='FILE',
+                     help='write the PlanResult as JSON (default: none)')
     out.add_argument('--plot', metavar='DIR',
-                     help='write 3-D, top-view and convergence PNGs (paper Figs. 7-9)')
+                     help='write 3-D, top-view, altitude-profile and convergence PNGs (paper '
+                          'Figs. 7-9) into DIR (default: none)')
     out.add_argument('--quiet', action='store_true', help='print nothing but errors')
 
 
