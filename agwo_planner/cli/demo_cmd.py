@@ -22,8 +22,8 @@ def add_parser(subparsers):
         'demo', help='plan the embedded paper scenario, write plan.json and figures',
         description='Plan the embedded paper scenario (S(0, 10, 3) km -> G(21, 10, 2) km) with '
                     'the default optimizer (route-seeded AGWO_2R, corrected), print the cost '
-                    'breakdown and write plan.json and the 3-D, top-view, altitude-profile and convergence '
-                    'figures.')
+                    'breakdown and write plan.json and the 3-D, top-view, altitude-profile and '
+                    'convergence figures.')
     parser.add_argument('--out', default='out', help='output folder (default: out)')
     parser.add_argument('--seed', type=int, default=1, help='random seed (default 1)')
     parser.set_defaults(func=run_demo)

@@ -56,7 +56,7 @@ def add_plan_arguments(parser):
                              'relative name not found here is looked up in AGWO_DATA_DIR and '
                              "a source checkout's ../shared/data")
     source.add_argument('--start', metavar='X,Y,Z',
-                        help="start in map metres, Z the altitude in the map frame (above the "
+                        help='start in map metres, Z the altitude in the map frame (above the '
                              "DEM's datum, not above the ground; default: the scenario's)")
     source.add_argument('--goal', metavar='X,Y,Z',
                         help="goal in map metres (default: the scenario's)")
