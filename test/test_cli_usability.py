@@ -118,3 +118,29 @@ def test_unreachable_tcp_url_is_bad_input_without_pymavlink_noise(capfd):
     assert rc == 2
     assert 'sleeping' not in captured.out + captured.err
     assert captured.err.count('\n') == 1 and 'cannot open' in captured.err
+
+
+def test_failed_plan_figures_are_marked_and_warning_free(tmp_path):
+    import warnings
+
+    scenario = tmp_path / 's.yaml'
+    scenario.write_text(FLAT % 50)
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')          # e.g. matplotlib's 'No artists with labels'
+        assert main(['plan', '--scenario', str(scenario), '--plot', str(tmp_path / 'f'),
+                     '--quiet']) == 1
+    names = sorted(p.name for p in (tmp_path / 'f').iterdir())
+    assert names == ['plan_3d.png', 'plan_profile.png', 'plan_top.png']
+
+
+def test_plan_figures_include_the_altitude_profile(tmp_path):
+    import warnings
+
+    scenario = tmp_path / 's.yaml'
+    scenario.write_text(FLAT % 'null')
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        assert main(['plan', '--scenario', str(scenario), '--plot', str(tmp_path / 'f'),
+                     '--quiet']) == 0
+    for name in ('plan_3d.png', 'plan_top.png', 'plan_profile.png', 'plan_convergence.png'):
+        assert (tmp_path / 'f' / name).stat().st_size > 10_000, name

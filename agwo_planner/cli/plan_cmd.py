@@ -345,9 +345,12 @@ def print_summary(result, env, out=None):
           f'{result.runtime_s * 1000:.1f} ms', file=out)
 
 
-def write_plots(result, env, folder, d_t_max=None):
+def write_plots(result, env, folder, d_t_max=None, *, start=None, goal=None, d_t_min=10.0):
     """
-    Write the 3-D view, top view and convergence curve of a plan.
+    Write the 3-D view, top view, altitude profile and convergence curve of a plan.
+
+    A failed plan is drawn as one: start and goal marked, no path, the code and
+    reason in the titles.
 
     Parameters
     ----------
@@ -358,7 +361,11 @@ def write_plots(result, env, folder, d_t_max=None):
     folder : str or pathlib.Path
         Output folder.
     d_t_max : float, optional
-        Draw cone influence radii with this band.
+        Draw cone influence radii and the threat exposure with this band.
+    start, goal : array_like, optional
+        End points (needed to draw a failed plan; default the path's ends).
+    d_t_min : float
+        The clearance band of the altitude profile.
 
     Returns
     -------
@@ -371,13 +378,20 @@ def write_plots(result, env, folder, d_t_max=None):
     folder = Path(folder)
     label = f'{result.algorithm.upper()} ({result.preset})'
     paths = {label: result.path} if len(result.path) else {}
+    failed = None if result.success else f'NO SAFE PATH ({result.code}): {result.reason}'
     km = max(env.extent[1] - env.extent[0], env.extent[3] - env.extent[2]) > 8000
-    files = [plots.plot_3d(env, paths, folder / 'plan_3d.png', title=env.name, km=km),
+    ends = {'start': start, 'goal': goal, 'failed': failed}
+    files = [plots.plot_3d(env, paths, folder / 'plan_3d.png', title=env.name, km=km, **ends),
              plots.plot_top(env, paths, folder / 'plan_top.png', title=env.name, km=km,
-                            d_t_max=d_t_max)]
+                            d_t_max=d_t_max, **ends)]
+    if len(result.path) >= 2 or (start is not None and goal is not None):
+        files.append(plots.plot_profile(env, result.path, folder / 'plan_profile.png',
+                                        d_t_min=d_t_min, d_t_max=d_t_max,
+                                        title=f'{env.name}: altitude profile ({label})',
+                                        km=km, **ends))
     if len(result.history):
         files.append(plots.plot_convergence({label: result.history},
-                                            folder / 'plan_convergence.png',
+                                            folder / 'plan_convergence.png', log='auto',
                                             title=f'{env.name}: convergence'))
     return files
 
@@ -417,7 +431,8 @@ def run_plan(args):
         if not args.quiet:
             print(f'  wrote {args.json}')
     if args.plot:
-        for file in write_plots(result, env, args.plot, config.d_t_max):
+        for file in write_plots(result, env, args.plot, config.d_t_max, start=start,
+                                goal=goal, d_t_min=config.d_t_min):
             if not args.quiet:
                 print(f'  wrote {file}')
     return EXIT_OK if result.success else EXIT_NO_PATH
