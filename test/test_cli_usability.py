@@ -144,3 +144,15 @@ def test_plan_figures_include_the_altitude_profile(tmp_path):
                      '--quiet']) == 0
     for name in ('plan_3d.png', 'plan_top.png', 'plan_profile.png', 'plan_convergence.png'):
         assert (tmp_path / 'f' / name).stat().st_size > 10_000, name
+
+
+def test_tell_refuses_positions_it_did_not_ask_for():
+    from agwo_planner.optim.registry import make_optimizer
+    import numpy as np
+
+    opt = make_optimizer('gwo', [(-1.0, 1.0)] * 3, pop_size=6, max_iter=5, rng=0)
+    X = opt.ask()
+    with pytest.raises(ValueError, match='returned by the last ask'):
+        opt.tell(X + 0.1, np.zeros(len(X)))
+    opt.tell(np.array(X), (X ** 2).sum(axis=1))         # an equal copy is the same batch
+    assert opt.nfev == 6

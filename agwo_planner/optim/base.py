@@ -308,13 +308,28 @@ class Optimizer:
         Parameters
         ----------
         X : numpy.ndarray
-            The positions returned by ``ask()``, shape ``(n, n_dim)``.
+            The positions returned by ``ask()``, shape ``(n, n_dim)`` (the values are
+            checked: the optimizer's state follows the batch it asked for, so told
+            positions that differ from it are refused instead of silently ignored).
         f : array_like
             Their objective values, shape ``(n,)``; NaN is treated as +inf.
+
+        Raises
+        ------
+        ValueError
+            If ``X`` is not the asked batch or ``f`` has the wrong length.
 
         """
         if self._pending is None:
             raise RuntimeError('tell() called without a preceding ask()')
+        if X is not self._pending:
+            told = np.asarray(X, dtype=float)
+            if told.shape != self._pending.shape or not np.array_equal(
+                    told, self._pending, equal_nan=True):
+                got = ('other values' if told.shape == self._pending.shape
+                       else f'shape {told.shape}')
+                raise ValueError('tell() must receive the positions returned by the last '
+                                 f'ask() (shape {self._pending.shape}); got {got}')
         f = np.asarray(f, dtype=float).reshape(-1)
         if f.shape[0] != self._pending.shape[0]:
             raise ValueError(
