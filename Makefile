@@ -27,6 +27,10 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q test
 
+# ament_flake8 and ament_pep257 with the project's settings (what CI checks), copyright headers
+lint: $(STAMP)
+	$(BIN)/python -m pytest -q test/test_flake8.py test/test_pep257.py test/test_copyright.py
+
 bench: $(STAMP)
 	$(BIN)/python scripts/bench_optimizer_speed.py
 

@@ -12,7 +12,7 @@ import pytest
 
 # Modules allowed to import ROS (the ROS layer) or pymavlink (the protocol layer).
 ROS_LAYER = 'agwo_planner.ros'
-MAVLINK_PROTOCOL = ('agwo_planner.mavlink.uploader', 'agwo_planner.mavlink.connection')
+MAVLINK_PROTOCOL = ('agwo_planner.mavlink.uploader',)
 ROS_NAMES = ('rclpy', 'nav_msgs', 'geometry_msgs', 'sensor_msgs', 'std_msgs', 'std_srvs',
              'visualization_msgs', 'diagnostic_msgs', 'action_msgs', 'lifecycle_msgs')
 
