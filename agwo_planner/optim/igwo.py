@@ -11,7 +11,6 @@ import math
 from agwo_planner.optim.base import Optimizer
 from agwo_planner.optim.gwo import encircle, update_leaders
 import numpy as np
-from scipy.spatial.distance import cdist
 
 _EQUAL = np.full(3, 1.0 / 3.0)
 
@@ -67,6 +66,8 @@ def dlh_candidates(X, X_gwo, rng):
     """
     n, d = X.shape
     radius = np.sqrt(np.einsum('ij,ij->i', X - X_gwo, X - X_gwo))   # eq. 10
+    from scipy.spatial.distance import cdist      # lazy: scipy.spatial costs ~0.35 s at import
+
     neighbour = cdist(X, X) <= radius[:, None]                      # eq. 11 (contains i)
     count = neighbour.sum(axis=1)
     # the neighbours' indices first in each row, in index order (as MATLAB's find)
