@@ -139,7 +139,8 @@ def test_plan_help_states_the_planner_defaults(capsys):
     d = PlannerConfig()
     for phrase in (f'default {d.algorithm};', f'default {d.encoding}:', f'default {d.seeding}:',
                    f'(default {d.n_routes})', f'(default {d.route_cells}, at most {MAX_CELLS})',
-                   f'default {d.polish}:', f'(default {d.polish_nfev})'):
+                   f'default {d.polish}:', f'(default {d.polish_nfev})',
+                   f'default {d.preset};', f'else {d.pop_size} as', f'else {d.max_iter} as'):
         assert phrase in text
 
 

@@ -70,8 +70,8 @@ def add_plan_arguments(parser):
     opt = parser.add_argument_group('optimizer')
     # the defaults below are PlannerConfig's (test_cli_plan checks them); the planner
     # itself is imported only when a plan runs, to keep 'agwo --help' fast
-    opt.add_argument('--algorithm', help='registered optimizer (default agwo2r, or the '
-                     "scenario file's algorithm)")
+    opt.add_argument('--algorithm', help='registered optimizer (default agwo2r; a scenario '
+                     'file may name its own)')
     opt.add_argument('--preset', choices=('corrected', 'paper'),
                      help='GWO-family preset (default corrected; paper = the published code '
                           'with its defects)')
