@@ -9,7 +9,7 @@ def _data_files():
     files = [
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config', glob('config/*.yaml') + glob('config/*.rviz')),
         ('share/' + package_name + '/config/scenarios', glob('config/scenarios/*.yaml')),
     ]
     launch_files = glob('launch/*.launch.py')
@@ -22,7 +22,7 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*']),
-    package_data={package_name: ['data/*.yaml', 'data/scenarios/*.yaml']},
+    package_data={package_name: ['data/*.yaml', 'data/*.json', 'data/scenarios/*.yaml']},
     include_package_data=True,
     data_files=_data_files(),
     python_requires='>=3.10',

@@ -7,6 +7,7 @@ import importlib.util
 import json
 from pathlib import Path
 import re
+import shutil
 
 import pytest
 import yaml
@@ -14,6 +15,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ['--functions', 'F1,F9,F14', '--function-runs', '2', '--function-iters', '5',
         '--scenarios', 'paper', '--plan-runs', '2', '--plan-iters', '40', '--speed-quick',
+        '--suite-maps', 'occ_wall_gap,occ_closed_wall', '--suite-runs', '1',
         '--workers', '2', '--no-progress']
 
 
@@ -41,7 +43,9 @@ def test_report_has_every_section_and_its_figures(generated):
                    '### Table 5, scenario `paper`', 'Every reported path passed verification: '
                    'yes', '### Published Table 5', '#### Paper-budget plans',
                    '#### Vectorized against scalar', 'load averages', 'CMA-ES', 'DE',
-                   'AGWO_3 corrected vs paper preset', 'Paper-budget plan time'):
+                   'AGWO_3 corrected vs paper preset', 'Paper-budget plan time',
+                   '## Map suite: old vs new default planner', '### Targets',
+                   '`occ_closed_wall`', 'route-seeded'):
         assert needle in text, needle
     assert '5.3545 (4.3607)' in text                 # published GWO F14, next to ours
     assert '| **F9** | published | 2.7839 (5.6442)' in text
@@ -50,7 +54,7 @@ def test_report_has_every_section_and_its_figures(generated):
     for link in links:
         assert (out / link).is_file(), link
     for name in ('functions_paper', 'functions_corrected', 'functions_shifted_paper',
-                 'functions_shifted_corrected', 'plan', 'speed', 'a_schedule', 'meta'):
+                 'functions_shifted_corrected', 'plan', 'speed', 'a_schedule', 'meta', 'suite'):
         json.loads((out / 'data' / f'{name}.json').read_text())
 
 
@@ -61,6 +65,24 @@ def test_reuse_regenerates_the_same_report(generated):
     assert module.main(['--out', str(out), '--reuse']) == 0
     assert (out / 'RESULTS.md').read_text() == before
     assert (out / 'figures' / 'plan_paper_top.png').is_file()
+
+
+def test_suite_only_reruns_the_suite_and_keeps_the_rest(generated, tmp_path):
+    module, out = generated
+    copy_dir = tmp_path / 'results'
+    shutil.copytree(out, copy_dir)
+    before = json.loads((copy_dir / 'data' / 'functions_paper.json').read_text())
+    assert module.main(['--out', str(copy_dir), '--suite-only', '--suite-maps', 'occ_open',
+                        '--suite-runs', '1', '--plan-iters', '20', '--workers', '2',
+                        '--no-progress']) == 0
+    text = (copy_dir / 'RESULTS.md').read_text()
+    assert 'Updated ' in text and '`--suite-only`' in text and '`occ_open`' in text
+    assert '`occ_closed_wall`' not in text
+    after = json.loads((copy_dir / 'data' / 'functions_paper.json').read_text())
+    assert after == before
+    plan = json.loads((copy_dir / 'data' / 'plan.json').read_text())
+    keys = [r['key'] for r in plan['records'] if r['scenario'] == 'paper']
+    assert keys.count(module.NEW_DEFAULT.key) == 1 and 'agwo3/corrected' in keys
 
 
 def test_findings_follow_the_numbers(generated):

@@ -37,6 +37,7 @@ import math
 import time
 from typing import Optional, Tuple
 
+from agwo_planner.codes import Code
 from agwo_planner.env.model import crash_probability
 from agwo_planner.planning.cost import CostWeights
 import numpy as np
@@ -44,8 +45,8 @@ from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-OK = 'OK'
-NO_ROUTE = 'NO_ROUTE'
+OK = Code.OK
+NO_ROUTE = Code.NO_ROUTE
 
 #: Default number of coarse cells (about 200 x 200); the graph search then takes milliseconds.
 DEFAULT_MAX_CELLS = 40_000
@@ -198,11 +199,9 @@ def _terrain_max(grid, max_cells):
     rows, cols = -(-(ny - 1) // f), -(-(nx - 1) // f)
     # cell (J, I) covers nodes [J f, J f + f] x [I f, I f + f] (shared edges, corners included)
     padded = np.pad(grid.heights, ((0, rows * f + 1 - ny), (0, cols * f + 1 - nx)), mode='edge')
-    # blocks of f nodes, then the shared node after each block
-    along_x = np.maximum(padded[:, :cols * f].reshape(-1, cols, f).max(axis=2),
-                         padded[:, f::f][:, :cols])
-    return f, np.maximum(along_x[:rows * f].reshape(rows, f, cols).max(axis=1),
-                         along_x[f::f][:rows])
+    # the f + 1 nodes of each cell as f + 1 strided views (elementwise maxima: fast and exact)
+    along_x = np.maximum.reduce([padded[:, k:k + cols * f:f] for k in range(f + 1)])
+    return f, np.maximum.reduce([along_x[k:k + rows * f:f] for k in range(f + 1)])
 
 
 def _cells(env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m, buffer_m,
