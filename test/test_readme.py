@@ -12,7 +12,8 @@ Every line of every ```bash block is classified by one stated rule:
   test/mavlink_testkit.py stands in, and the URL's port is replaced by the stand-in's
   free port (the only rewriting done);
 * skipped: ``make`` targets (set-up and whole-suite runs), ROS commands (``ros2``, the
-  ``planner_node`` executable, ``agwo ros-demo``: test/test_ros_*.py cover them) and
+  ``planner_node`` executable, ``agwo ros-demo``: test/test_ros_*.py cover them), the
+  colcon workspace set-up (``~/ws``, ``rosdep``, ``colcon``, ``source install/``) and
   ``scripts/*.py`` benchmarks (long by design; they print JSON).
 
 Any other kind of line fails the test, so a new kind of example has to be given a rule.
@@ -37,7 +38,8 @@ DEM = ROOT.parent / 'shared' / 'data' / 'ChrismasTerrain.tif'
 ORIGIN = (-35.36, 149.16, 584.0)
 SKIP = (re.compile(r'^make\b'), re.compile(r'^ros2\b'), re.compile(r'^\.venv/bin/planner_node\b'),
         re.compile(r'^\.venv/bin/agwo ros-demo\b'),
-        re.compile(r'^(nice( -n \d+)? )?\.venv/bin/python scripts/\S+\.py\b'))
+        re.compile(r'^(nice( -n \d+)? )?\.venv/bin/python scripts/\S+\.py\b'),
+        re.compile(r"^((mkdir -p|cd) '?~/ws|rosdep |colcon |source install/)"))
 
 
 def readme_commands():
@@ -50,15 +52,24 @@ def readme_commands():
         Line number (1-based) and the command without its comment.
 
     """
-    commands, inside = [], False
+    commands, inside, pending = [], False, None
     for number, line in enumerate(README.read_text(encoding='utf-8').splitlines(), 1):
         if line.strip().startswith('```'):
             inside = line.strip() == '```bash' if not inside else False
             continue
-        if inside and line.strip():
-            words = shlex.split(line, comments=True)
-            if words:
-                commands.append((number, shlex.join(words)))
+        if not (inside and line.strip()):
+            continue
+        if pending is not None:                      # a continued line (trailing backslash)
+            first, line = pending[0], pending[1] + ' ' + line
+        else:
+            first = number
+        if line.rstrip().endswith('\\'):
+            pending = (first, line.rstrip()[:-1])
+            continue
+        pending = None
+        words = shlex.split(line, comments=True)
+        if words:
+            commands.append((first, shlex.join(words)))
     return commands
 
 
