@@ -48,26 +48,38 @@ def add_plan_arguments(parser):
 
     """
     source = parser.add_argument_group('problem')
-    source.add_argument('--scenario', metavar='FILE',
-                        help='scenario YAML (default: the embedded paper scenario)')
+    source.add_argument('--scenario', metavar='FILE|NAME',
+                        help='scenario YAML, or a packaged scenario name: paper, christmas '
+                             '(default: paper, the embedded paper scenario)')
     source.add_argument('--dem', metavar='RASTER',
-                        help='plan on a DEM raster (GeoTIFF ...) instead of a scenario')
-    source.add_argument('--start', metavar='X,Y,Z', help='start in map metres')
-    source.add_argument('--goal', metavar='X,Y,Z', help='goal in map metres')
+                        help='plan on a DEM raster (GeoTIFF ...) instead of a scenario; a '
+                             'relative name not found here is looked up in AGWO_DATA_DIR and '
+                             "a source checkout's ../shared/data")
+    source.add_argument('--start', metavar='X,Y,Z',
+                        help='start in map metres, Z the altitude in the map frame (above the '
+                             "DEM's datum, not above the ground; default: the scenario's)")
+    source.add_argument('--goal', metavar='X,Y,Z',
+                        help="goal in map metres (default: the scenario's)")
     source.add_argument('--start-geo', metavar='LAT,LON,ALT',
-                        help='start in WGS84 degrees and metres (georeferenced rasters)')
+                        help='start in WGS84 degrees and metres (georeferenced rasters), e.g. '
+                             '-10.5044,105.6152,230')
     source.add_argument('--goal-geo', metavar='LAT,LON,ALT', help='goal in WGS84')
     source.add_argument('--h-min', type=float, default=0.0,
-                        help='minimum flight altitude H_min added to the DEM (eq. 1), metres')
+                        help='minimum flight altitude H_min added to the DEM (eq. 1), metres '
+                             '(default 0; with --dem only)')
     opt = parser.add_argument_group('optimizer')
     # the defaults below are PlannerConfig's (test_cli_plan checks them); the planner
     # itself is imported only when a plan runs, to keep 'agwo --help' fast
-    opt.add_argument('--algorithm', help='registered optimizer (default agwo2r; '
-                     'a scenario file may name its own, the packaged ones name agwo3)')
-    opt.add_argument('--preset', choices=('corrected', 'paper'), help='GWO-family preset')
+    opt.add_argument('--algorithm', help='registered optimizer (default agwo2r; a scenario '
+                     'file may name its own)')
+    opt.add_argument('--preset', choices=('corrected', 'paper'),
+                     help='GWO-family preset (default corrected; paper = the published code '
+                          'with its defects)')
     opt.add_argument('--seed', type=int, help='random seed (default: drawn and reported)')
-    opt.add_argument('--iters', type=int, help='iterations (paper: 500)')
-    opt.add_argument('--pop', type=int, help='population size (paper: 30)')
+    opt.add_argument('--iters', type=int,
+                     help="iterations (default: the scenario's, else 500 as in the paper)")
+    opt.add_argument('--pop', type=int,
+                     help="population size (default: the scenario's, else 30 as in the paper)")
     opt.add_argument('--waypoints', type=int,
                      help='free waypoints of the encoding (default: from the route shape, '
                           '4-32; 8 with --seeding none)')
@@ -87,11 +99,15 @@ def add_plan_arguments(parser):
                           'powell with route seeding, off without)')
     opt.add_argument('--polish-nfev', type=int, metavar='N',
                      help='evaluation budget of the polish (default 1000)')
-    opt.add_argument('--time-budget', type=float, metavar='S', help='wall-clock budget')
+    opt.add_argument('--time-budget', type=float, metavar='S',
+                     help='wall-clock budget in seconds (default: none, the iterations bound '
+                          'the run)')
     out = parser.add_argument_group('output')
-    out.add_argument('--json', metavar='FILE', help='write the PlanResult as JSON')
+    out.add_argument('--json', metavar='FILE',
+                     help='write the PlanResult as JSON (default: none)')
     out.add_argument('--plot', metavar='DIR',
-                     help='write 3-D, top-view and convergence PNGs (paper Figs. 7-9)')
+                     help='write 3-D, top-view, altitude-profile and convergence PNGs (paper '
+                          'Figs. 7-9) into DIR (default: none)')
     out.add_argument('--quiet', action='store_true', help='print nothing but errors')
 
 
@@ -147,7 +163,7 @@ def load_problem(args):
         On conflicting or invalid options, or a bad scenario/raster.
 
     """
-    from agwo_planner.env.scenario import load_scenario, packaged_scenario_path
+    from agwo_planner.env.scenario import load_scenario
     from agwo_planner.limits import MAX_ABS_M
 
     if args.scenario and args.dem:
@@ -158,14 +174,15 @@ def load_problem(args):
     if args.dem:
         from agwo_planner.env.raster import load_raster
 
-        raster = load_raster(args.dem)
-        env = raster.environment(h_min=args.h_min, name=Path(args.dem).stem)
+        dem = resolve_data_file(args.dem)
+        raster = load_raster(dem)
+        env = raster.environment(h_min=args.h_min, name=Path(dem).stem)
         georef = raster.georef
         start = goal = None
         options = {}
-        source = {'dem': str(Path(args.dem).resolve()), 'h_min': args.h_min}
+        source = {'dem': str(Path(dem).resolve()), 'h_min': args.h_min}
     else:
-        path = args.scenario or packaged_scenario_path('paper')
+        path = resolve_scenario(args.scenario)
         scenario = load_scenario(path)
         env, start, goal = scenario.environment, scenario.start, scenario.goal
         georef = scenario.georef
@@ -181,6 +198,66 @@ def load_problem(args):
         if value is not None:
             options[key] = value
     return env, start, goal, options, source
+
+
+def resolve_data_file(name):
+    """
+    Return ``name`` if it is a file, else the first folder of ``AGWO_DATA_DIR`` holding it.
+
+    Parameters
+    ----------
+    name : str
+        A raster file name (``--dem``), absolute or relative.
+
+    Returns
+    -------
+    str
+        The file to read (``name`` itself when it is nowhere else, so that the raster
+        reader reports it missing).
+
+    """
+    import os
+
+    if Path(name).is_file() or Path(name).is_absolute():
+        return name
+    for folder in os.environ.get('AGWO_DATA_DIR', '').split(os.pathsep):
+        if folder and (Path(folder) / name).is_file():
+            return str(Path(folder) / name)
+    return name
+
+
+def resolve_scenario(name):
+    """
+    Return the scenario file for ``--scenario``: a file, else a packaged scenario name.
+
+    Parameters
+    ----------
+    name : str or None
+        A file name, or ``paper`` / ``christmas`` (with or without ``.yaml``); None is
+        the paper scenario.
+
+    Returns
+    -------
+    pathlib.Path
+        The file to load.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is neither an existing file nor a packaged scenario.
+
+    """
+    from agwo_planner.env.scenario import packaged_scenario_path
+
+    if name is None:
+        return packaged_scenario_path('paper')
+    if Path(name).is_file() or Path(name).parent != Path('.'):
+        return Path(name)
+    try:
+        return packaged_scenario_path(name)
+    except ValueError:
+        raise ValueError(f'--scenario: no file {name!r} and no packaged scenario of that '
+                         'name (packaged: christmas, paper)') from None
 
 
 def _end_point(local, geo, default, georef, role):
@@ -268,9 +345,12 @@ def print_summary(result, env, out=None):
           f'{result.runtime_s * 1000:.1f} ms', file=out)
 
 
-def write_plots(result, env, folder, d_t_max=None):
+def write_plots(result, env, folder, d_t_max=None, *, start=None, goal=None, d_t_min=10.0):
     """
-    Write the 3-D view, top view and convergence curve of a plan.
+    Write the 3-D view, top view, altitude profile and convergence curve of a plan.
+
+    A failed plan is drawn as one: start and goal marked, no path, the code and
+    reason in the titles.
 
     Parameters
     ----------
@@ -281,7 +361,11 @@ def write_plots(result, env, folder, d_t_max=None):
     folder : str or pathlib.Path
         Output folder.
     d_t_max : float, optional
-        Draw cone influence radii with this band.
+        Draw cone influence radii and the threat exposure with this band.
+    start, goal : array_like, optional
+        End points (needed to draw a failed plan; default the path's ends).
+    d_t_min : float
+        The clearance band of the altitude profile.
 
     Returns
     -------
@@ -294,13 +378,20 @@ def write_plots(result, env, folder, d_t_max=None):
     folder = Path(folder)
     label = f'{result.algorithm.upper()} ({result.preset})'
     paths = {label: result.path} if len(result.path) else {}
+    failed = None if result.success else f'NO SAFE PATH ({result.code}): {result.reason}'
     km = max(env.extent[1] - env.extent[0], env.extent[3] - env.extent[2]) > 8000
-    files = [plots.plot_3d(env, paths, folder / 'plan_3d.png', title=env.name, km=km),
+    ends = {'start': start, 'goal': goal, 'failed': failed}
+    files = [plots.plot_3d(env, paths, folder / 'plan_3d.png', title=env.name, km=km, **ends),
              plots.plot_top(env, paths, folder / 'plan_top.png', title=env.name, km=km,
-                            d_t_max=d_t_max)]
+                            d_t_max=d_t_max, **ends)]
+    if len(result.path) >= 2 or (start is not None and goal is not None):
+        files.append(plots.plot_profile(env, result.path, folder / 'plan_profile.png',
+                                        d_t_min=d_t_min, d_t_max=d_t_max,
+                                        title=f'{env.name}: altitude profile ({label})',
+                                        km=km, **ends))
     if len(result.history):
         files.append(plots.plot_convergence({label: result.history},
-                                            folder / 'plan_convergence.png',
+                                            folder / 'plan_convergence.png', log='auto',
                                             title=f'{env.name}: convergence'))
     return files
 
@@ -340,7 +431,8 @@ def run_plan(args):
         if not args.quiet:
             print(f'  wrote {args.json}')
     if args.plot:
-        for file in write_plots(result, env, args.plot, config.d_t_max):
+        for file in write_plots(result, env, args.plot, config.d_t_max, start=start,
+                                goal=goal, d_t_min=config.d_t_min):
             if not args.quiet:
                 print(f'  wrote {file}')
     return EXIT_OK if result.success else EXIT_NO_PATH
