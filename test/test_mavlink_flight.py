@@ -280,3 +280,19 @@ def test_envelope_grid_bounds_the_terrain_within_the_square(dx, radius):
     assert np.isnan(envelope.cell_max(np.array([xmax + 1.0]), np.array([0.0]))[0])
     with pytest.raises(ValueError, match='radius'):
         EnvelopeGrid(heights, 0.0, 0.0, dx, dx, radius=-1.0)
+
+
+def test_home_a_centimetre_off_a_start_on_the_map_edge_is_snapped_onto_it():
+    env = Environment.from_dem(Grid(np.zeros((5, 41)), 0.0, 0.0, 100.0, 100.0),
+                               origin=(-35.36, 149.16, 584.0))
+    m = _model(env)
+    t = np.linspace(0.0, 1.0, 100)[:, None]
+    path = np.array([0.0, 200.0, 50.0]) + t * np.array([2000.0, 0.0, 0.0])   # starts at x = 0
+    kw = {'autopilot': 'ardupilot', 'end_action': 'none', 'home_alt_m': 584.0}
+    done = build_verified(path, m, GeoPoint(-35.36, 149.16, 584.0), home_xy=(-0.004, 200.0),
+                          **kw)
+    assert {g.name: g.ok for g in done.flight.legs}['takeoff']
+    # half a metre outside is not a rounding error: the takeoff there is outside the map
+    with pytest.raises(MissionRefused, match='outside the map'):
+        build_verified(path, m, GeoPoint(-35.36, 149.16, 584.0), home_xy=(-0.5, 200.0),
+                       allow_home_offset=True, **kw)

@@ -616,6 +616,21 @@ def _landing(model, point, kw):
     return model.check_column(x, y, z, ground, name='landing', ground_z=ground, **kw)
 
 
+#: A home this close (m) outside the map is moved onto its edge: a start on the edge comes back
+#: from the vehicle's 1e-7 degree integers up to about a centimetre off.
+HOME_SNAP_M = 0.05
+
+
+def _snap_to_map(env, home_xy):
+    """Return ``home_xy`` moved onto the map when it is at most HOME_SNAP_M outside."""
+    xy = np.asarray(home_xy, dtype=float).reshape(-1)[:2]
+    xmin, xmax, ymin, ymax = env.extent
+    snapped = np.clip(xy, [xmin, ymin], [xmax, ymax])
+    if float(np.max(np.abs(snapped - xy))) <= HOME_SNAP_M:
+        return snapped
+    return xy
+
+
 def home_offset_m(home_xy, start_xy):
     """
     Return the horizontal distance between the vehicle's home and the plan's start.
@@ -801,6 +816,7 @@ def build_verified(path, model, origin, *, autopilot, alt_frame='relative', end_
     """
     pts = np.asarray(path, dtype=float)
     end = EndAction(end_action) if not isinstance(end_action, EndAction) else end_action
+    home_xy = _snap_to_map(model.env, home_xy)
     offset = home_offset_m(home_xy, pts[0])
     if offset > max_home_offset_m and not allow_home_offset:
         raise MissionRefused(
