@@ -92,3 +92,5 @@
     seed_share: 0.5
     polish: auto                    # auto | powell | off
     polish_nfev: 1000
+    stall_iter: 75                  # seeded searches: stop after 75 iterations without progress
+    stall_tol: 1.0e-05

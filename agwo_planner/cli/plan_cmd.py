@@ -218,11 +218,14 @@ def resolve_data_file(name):
     """
     import os
 
-    if Path(name).is_file() or Path(name).is_absolute():
-        return name
-    for folder in os.environ.get('AGWO_DATA_DIR', '').split(os.pathsep):
-        if folder and (Path(folder) / name).is_file():
-            return str(Path(folder) / name)
+    try:
+        if Path(name).is_file() or Path(name).is_absolute():
+            return name
+        for folder in os.environ.get('AGWO_DATA_DIR', '').split(os.pathsep):
+            if folder and (Path(folder) / name).is_file():
+                return str(Path(folder) / name)
+    except OSError:              # e.g. a name too long for the file system: the reader says so
+        pass
     return name
 
 

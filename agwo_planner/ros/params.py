@@ -187,6 +187,11 @@ _SPECS = (
           constraints='one of ' + ', '.join(POLISHES)),
     _Spec('polish_nfev', _planner_default('polish_nfev'), 'Evaluation budget of the polish.',
           1, 10000000),
+    _Spec('stall_iter', _planner_default('stall_iter'), 'Route-seeded searches stop after this '
+          'many iterations without progress (from half the budget on); 0 = never.', 0,
+          10000000),
+    _Spec('stall_tol', _planner_default('stall_tol'), 'Relative improvement of the best that '
+          'counts as progress for stall_iter.', 0.0, 1.0),
     _Spec('fuel_weight', _planner_default('fuel_weight'), 'delta_f of eq. 4.', 0.0, _BIG),
     _Spec('threat_weight', _planner_default('threat_weight'), 'delta_t of eq. 4.', 0.0, _BIG),
     _Spec('fuel_per_km', _planner_default('fuel_per_km'), 'c1 of eq. 5 (fuel per km).', 0.0,
