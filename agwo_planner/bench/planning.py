@@ -30,7 +30,7 @@ every successful one (it is not given a fitness, only a rank).
 """
 
 from concurrent.futures import as_completed, ProcessPoolExecutor
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 import functools
 import math
 import os
@@ -331,16 +331,12 @@ def with_seeding(config, seeding):
     Raises
     ------
     ValueError
-        On an unknown seeding, or ``route`` with a planner that has no route stage.
+        On an unknown seeding.
 
     """
     if seeding not in SEEDINGS:
         raise ValueError(f'seeding must be one of {SEEDINGS}, got {seeding!r}')
-    if 'seeding' in {f.name for f in fields(PlannerConfig)}:
-        return config.replace(seeding=seeding)
-    if seeding != 'none':
-        raise ValueError("seeding 'route' needs a planner with the route stage")
-    return config
+    return config.replace(seeding=seeding)
 
 
 def optimizer_seed(seed, scenario_name, run):
