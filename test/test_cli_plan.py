@@ -52,7 +52,12 @@ def test_bad_input_exits_2(tmp_path, capsys):
     assert 'cell' in capsys.readouterr().err
     assert main(['plan', '--pop', '2']) == 2
     assert 'pop_size' in capsys.readouterr().err
-    assert main(['plan', '--start', '1,2']) == 2
+    assert main(['plan', '--start', '1,2,3,4']) == 2
+    assert 'two or three finite numbers' in capsys.readouterr().err
+    assert main(['plan', '--goal', '-5,10000']) == 2          # no terrain under it for --agl
+    assert 'outside the map' in capsys.readouterr().err
+    assert main(['plan', '--goal', '21000,10000', '--agl', '-1']) == 2
+    assert '--agl' in capsys.readouterr().err
     assert main(['plan', '--algorithm', 'nope']) == 2
     assert main(['plan', '--scenario', str(tmp_path / 'missing.yaml')]) == 2
     assert main(['plan', '--dem', str(bad), '--start', '0,0,0', '--goal', '1,1,1']) == 2
@@ -152,3 +157,20 @@ def test_plan_seeding_none_is_the_old_planner(tmp_path):
     doc = json.loads(out.read_text())
     assert rc in (0, 1) and doc['nfev'] == 30 * 60 and doc['polish_nfev'] == 0
     assert 'route' not in doc and len(doc['waypoints']) == 8 + 2
+
+
+def test_end_point_without_altitude_is_agl_above_the_terrain_as_in_ros(tmp_path):
+    from agwo_planner.cli.plan_cmd import DEFAULT_AGL_M
+    from agwo_planner.env.scenario import load_scenario, packaged_scenario_path
+    from agwo_planner.ros.params import SPECS
+
+    assert SPECS['default_altitude_agl_m'].default == DEFAULT_AGL_M == 100.0
+    env = load_scenario(packaged_scenario_path('paper')).environment
+    for extra, agl in (([], DEFAULT_AGL_M), (['--agl', '250'], 250.0)):
+        out = tmp_path / f'agl{agl:g}.json'
+        assert main(['plan', '--goal', '21000,10000', '--seed', '1', '--quiet',
+                     '--json', str(out)] + extra) == 0
+        doc = json.loads(out.read_text())
+        ground = float(env.terrain.cell_max(21000.0, 10000.0))
+        assert doc['path'][-1] == pytest.approx([21000.0, 10000.0, ground + agl])
+        assert doc['path'][0] == pytest.approx([0.0, 10000.0, 3000.0])   # Z given: as given

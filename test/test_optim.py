@@ -7,8 +7,8 @@ import threading
 import time
 
 from agwo_planner.optim import make_optimizer, minimize, REGISTRY
-from agwo_planner.optim.base import (STATUS_CALLBACK, STATUS_CANCELLED, STATUS_MAX_ITER,
-                                     STATUS_MAX_NFEV, STATUS_TIME_BUDGET)
+from agwo_planner.optim.base import (STATUS_CALLBACK, STATUS_CANCELLED, STATUS_CONVERGED,
+                                     STATUS_MAX_ITER, STATUS_MAX_NFEV, STATUS_TIME_BUDGET)
 from agwo_planner.optim.eo import update_candidates
 from agwo_planner.optim.gwo import centrifugal_rate, encircle, GreyWolfOptimizer
 from agwo_planner.optim.igwo import midpoint_repair
@@ -93,7 +93,7 @@ def test_full_run_counts_evaluations_exactly(name):
     fun = Counting()
     res = minimize(fun, BRANIN_BOUNDS, method=name, pop_size=7, max_iter=13, rng=0)
     expected = 7 * 13 * _epi(name)
-    assert res.status == STATUS_MAX_ITER and res.success
+    assert res.status == STATUS_MAX_ITER and not res.success      # scipy: budget spent
     assert res.nfev == expected
     assert fun.rows == expected
     assert all(len(b) == 7 for b in fun.batches)
@@ -106,7 +106,7 @@ def test_max_nfev_is_respected_exactly(name):
     max_nfev = 5 * 8 + 3
     res = minimize(fun, SPHERE_BOUNDS, method=name, pop_size=8, max_iter=100, rng=0,
                    max_nfev=max_nfev)
-    assert res.status == STATUS_MAX_NFEV and res.success
+    assert res.status == STATUS_MAX_NFEV and not res.success
     assert res.nfev == fun.rows == 5 * 8                 # no partial batch, none beyond
     assert res.nfev <= max_nfev
     assert res.nit == 5 // _epi(name)
@@ -170,7 +170,7 @@ def test_time_budget_stops_the_run(name):
     res = minimize(fun, SPHERE_BOUNDS, method=name, pop_size=5, max_iter=10_000, rng=0,
                    time_budget=budget)
     elapsed = time.perf_counter() - t0
-    assert res.status == STATUS_TIME_BUDGET and res.success
+    assert res.status == STATUS_TIME_BUDGET and not res.success
     assert budget <= res.runtime_s <= elapsed
     assert elapsed < budget + 1.0                        # at most one batch past the budget
     assert 1 <= len(fun.batches) <= budget / nap + 1
@@ -188,8 +188,36 @@ def test_callback_returning_true_or_raising_stopiteration_stops(name):
     for callback, nit in ((stop_at_two, 2), (raise_at_three, 3)):
         res = minimize(sphere, SPHERE_BOUNDS, method=name, pop_size=6, max_iter=50, rng=0,
                        callback=callback)
-        assert res.status == STATUS_CALLBACK and res.success
+        assert res.status == STATUS_CALLBACK and not res.success
         assert res.nit == nit and math.isfinite(res.fun)
+
+
+@pytest.mark.parametrize('name', NAMES)
+def test_convergence_test_is_the_only_success(name):
+    # a flat objective cannot improve: with tol set the run converges after stall_iter
+    res = minimize(lambda X: np.ones(len(X)), SPHERE_BOUNDS, method=name, pop_size=6,
+                   max_iter=50, rng=0, tol=0.0, stall_iter=3)
+    assert res.status == STATUS_CONVERGED and res.success
+    assert res.nit == 4 and res.message.startswith('Converged')
+    # on the sphere the best keeps improving by more than 1e-9 relative: the budget ends it
+    res = minimize(sphere, SPHERE_BOUNDS, method=name, pop_size=6, max_iter=8, rng=0,
+                   tol=1e-9, stall_iter=50)
+    assert res.status == STATUS_MAX_ITER and not res.success and res.nit == 8
+
+
+def test_convergence_uses_the_relative_and_absolute_tolerances():
+    steps = iter(range(1000))
+
+    def slowly_better(X):                     # best drops by exactly 1 per batch
+        return np.full(len(X), 1000.0 - next(steps))
+
+    res = minimize(slowly_better, SPHERE_BOUNDS, method='gwo', pop_size=4, max_iter=100,
+                   rng=0, tol=0.0, atol=2.0, stall_iter=2)   # 2 per 2 iterations: converged
+    assert res.status == STATUS_CONVERGED and res.nit == 3
+    steps = iter(range(1000))
+    res = minimize(slowly_better, SPHERE_BOUNDS, method='gwo', pop_size=4, max_iter=10,
+                   rng=0, tol=0.0, atol=1.5, stall_iter=2)
+    assert res.status == STATUS_MAX_ITER and res.nit == 10
 
 
 # ---------------------------------------------------------------------------------------
@@ -251,6 +279,12 @@ def test_faithful_agwo2_fails_on_the_shifted_sphere_and_corrected_does_not():
     ({'bounds': [[0.0, 1.0, 2.0]]}, 'bounds'),
     ({'init_pop': np.zeros((3, 2))}, 'init_pop'),
     ({'init_pop': np.zeros((6, 3))}, 'init_pop'),
+    ({'init_pop': np.full((6, 2), 5.0)}, r'init_pop\[0, 0\] = 5\.0 not in \[0\.0, 1\.0\]'),
+    ({'init_pop': np.full((6, 2), -1e-9)}, 'init_pop.*12 entries are outside'),
+    ({'tol': -0.1}, 'tol'),
+    ({'tol': np.nan}, 'tol'),
+    ({'tol': 1e-3, 'atol': -1.0}, 'atol'),
+    ({'tol': 1e-3, 'stall_iter': 0}, 'stall_iter'),
     ({'bogus_option': 1}, 'bogus_option'),
     ({'preset': 'bogus'}, 'preset'),
     ({'max_nfev': 0}, 'max_nfev'),
@@ -347,7 +381,7 @@ def test_nan_never_becomes_the_best(name):
         return np.where(X[:, 0] > 0.0, np.nan, f - 100.0)   # NaN where it would be best
 
     res = minimize(half_nan, SPHERE_BOUNDS, method=name, pop_size=10, max_iter=30, rng=0)
-    assert res.success and math.isfinite(res.fun) and res.x[0] <= 0.0
+    assert res.status == STATUS_MAX_ITER and math.isfinite(res.fun) and res.x[0] <= 0.0
     assert np.all(np.isfinite(res.history))
     assert res.fun == pytest.approx(half_nan(res.x[None, :])[0])
 

@@ -14,6 +14,9 @@ import sys
 EXIT_OK = 0
 EXIT_NO_PATH = 1
 EXIT_BAD_INPUT = 2
+#: Height above the terrain of an end point given without an altitude (the ROS node's
+#: ``default_altitude_agl_m`` default; a test keeps them equal).
+DEFAULT_AGL_M = 100.0
 # PlannerConfig field <- argparse destination of the route-stage flags (agwo demo has none)
 _ROUTE_FLAGS = (('seeding', 'seeding'), ('n_routes', 'routes'), ('route_cells', 'route_cells'),
                 ('polish', 'polish'), ('polish_nfev', 'polish_nfev'))
@@ -55,15 +58,20 @@ def add_plan_arguments(parser):
                         help='plan on a DEM raster (GeoTIFF ...) instead of a scenario; a '
                              'relative name not found here is looked up in AGWO_DATA_DIR and '
                              "a source checkout's ../shared/data")
-    source.add_argument('--start', metavar='X,Y,Z',
+    source.add_argument('--start', metavar='X,Y[,Z]',
                         help='start in map metres, Z the altitude in the map frame (above the '
-                             "DEM's datum, not above the ground; default: the scenario's)")
-    source.add_argument('--goal', metavar='X,Y,Z',
-                        help="goal in map metres (default: the scenario's)")
-    source.add_argument('--start-geo', metavar='LAT,LON,ALT',
+                             "DEM's datum, not above the ground); without Z: --agl above the "
+                             "terrain (default: the scenario's start)")
+    source.add_argument('--goal', metavar='X,Y[,Z]',
+                        help="goal in map metres, like --start (default: the scenario's)")
+    source.add_argument('--start-geo', metavar='LAT,LON[,ALT]',
                         help='start in WGS84 degrees and metres (georeferenced rasters), e.g. '
-                             '-10.5044,105.6152,230')
-    source.add_argument('--goal-geo', metavar='LAT,LON,ALT', help='goal in WGS84')
+                             '-10.5044,105.6152,230; without ALT: --agl above the terrain')
+    source.add_argument('--goal-geo', metavar='LAT,LON[,ALT]', help='goal in WGS84')
+    source.add_argument('--agl', type=float, default=DEFAULT_AGL_M, metavar='M',
+                        help='height above the terrain of a start or goal given without an '
+                             f"altitude (default {DEFAULT_AGL_M:g} m, as the ROS node's "
+                             'default_altitude_agl_m for a z = 0 goal)')
     source.add_argument('--h-min', type=float, default=0.0,
                         help='minimum flight altitude H_min added to the DEM (eq. 1), metres '
                              '(default 0; with --dem only)')
@@ -111,9 +119,9 @@ def add_plan_arguments(parser):
     out.add_argument('--quiet', action='store_true', help='print nothing but errors')
 
 
-def parse_triple(text, name):
+def parse_point(text, name, counts=(2, 3)):
     """
-    Return three floats from ``'a,b,c'``.
+    Return the comma-separated floats of ``text``: ``'a,b'`` or ``'a,b,c'``.
 
     Parameters
     ----------
@@ -121,6 +129,8 @@ def parse_triple(text, name):
         Comma-separated numbers.
     name : str
         Option name for the error message.
+    counts : tuple of int
+        How many numbers are allowed (default: two, the altitude left out, or three).
 
     Returns
     -------
@@ -130,15 +140,17 @@ def parse_triple(text, name):
     Raises
     ------
     ValueError
-        If the text is not three finite numbers.
+        If the text is not finite numbers of an allowed count.
 
     """
     try:
         values = tuple(float(v) for v in text.split(','))
     except ValueError:
         values = ()
-    if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise ValueError(f'{name} must be three finite numbers "a,b,c", got {text!r}')
+    if len(values) not in counts or not all(math.isfinite(v) for v in values):
+        forms = ' or '.join('"' + ','.join('abcd'[:n]) + '"' for n in counts)
+        words = ' or '.join(str(n) for n in counts).replace('2', 'two').replace('3', 'three')
+        raise ValueError(f'{name} must be {words} finite numbers {forms}, got {text!r}')
     return values
 
 
@@ -188,8 +200,11 @@ def load_problem(args):
         georef = scenario.georef
         options = dict(scenario.planner_options)
         source = {'scenario': str(Path(path).resolve())}
-    start = _end_point(args.start, args.start_geo, start, georef, 'start')
-    goal = _end_point(args.goal, args.goal_geo, goal, georef, 'goal')
+    agl = getattr(args, 'agl', DEFAULT_AGL_M)
+    if not (math.isfinite(agl) and 0.0 <= agl <= MAX_ABS_M):
+        raise ValueError(f'--agl must be within [0, {MAX_ABS_M:g}] m, got {agl}')
+    start = _end_point(args.start, args.start_geo, start, georef, 'start', env, agl)
+    goal = _end_point(args.goal, args.goal_geo, goal, georef, 'goal', env, agl)
     for key, value in (('algorithm', args.algorithm), ('preset', args.preset),
                        ('seed', args.seed), ('max_iter', args.iters), ('pop_size', args.pop),
                        ('n_waypoints', args.waypoints), ('encoding', args.encoding),
@@ -263,18 +278,27 @@ def resolve_scenario(name):
                          'name (packaged: christmas, paper)') from None
 
 
-def _end_point(local, geo, default, georef, role):
+def _end_point(local, geo, default, georef, role, env, agl):
     if local and geo:
         raise ValueError(f'give either --{role} or --{role}-geo, not both')
     if local:
-        return parse_triple(local, f'--{role}')
-    if geo:
+        point = parse_point(local, f'--{role}')
+        name = f'--{role}'
+    elif geo:
         if georef is None:
             raise ValueError(f'--{role}-geo needs a georeferenced raster (--dem or a raster '
                              'scenario)')
-        lat, lon, alt = parse_triple(geo, f'--{role}-geo')
-        x, y = georef.geo_to_local(lat, lon)
-        return (float(x), float(y), alt)
+        values = parse_point(geo, f'--{role}-geo')
+        x, y = georef.geo_to_local(*values[:2])
+        point = (float(x), float(y)) + values[2:]
+        name = f'--{role}-geo'
+    if local or geo:
+        if len(point) == 3:
+            return point
+        try:    # no altitude given: --agl above the terrain, the ROS node's z = 0 rule
+            return point + (env.altitude_above_terrain(point[0], point[1], agl),)
+        except ValueError as exc:
+            raise ValueError(f'{name}: {exc}') from None
     if default is None:
         raise ValueError(f'--{role} (or --{role}-geo) is required with --dem')
     return tuple(float(v) for v in default)

@@ -655,6 +655,39 @@ class Environment:
         """Return ``(xmin, xmax, ymin, ymax)`` of the planning area."""
         return self.terrain.extent
 
+    def altitude_above_terrain(self, x, y, agl):
+        """
+        Return the map-frame altitude ``agl`` metres above the terrain cell at ``(x, y)``.
+
+        The one rule for an end point given without an altitude (a CLI ``--goal X,Y``, a
+        ROS goal with z = 0): the highest corner of the cell of the fused terrain (eq. 3),
+        plus ``agl``, so the point clears the surface anywhere in the cell.
+
+        Parameters
+        ----------
+        x, y : float
+            Map coordinates in metres.
+        agl : float
+            Height above the terrain in metres.
+
+        Returns
+        -------
+        float
+            The altitude.
+
+        Raises
+        ------
+        ValueError
+            If ``(x, y)`` is outside the map (no terrain to stand on).
+
+        """
+        if not bool(self.terrain.contains(x, y)):
+            xmin, xmax, ymin, ymax = self.extent
+            raise ValueError(f'({float(x):g}, {float(y):g}) is outside the map x in '
+                             f'[{xmin:g}, {xmax:g}], y in [{ymin:g}, {ymax:g}]: no terrain '
+                             'height to add an altitude above the ground to')
+        return float(self.terrain.cell_max(x, y)) + float(agl)
+
     def cone_array(self):
         """Return :func:`cone_arrays` of the cones."""
         return cone_arrays(self.cones)

@@ -25,6 +25,7 @@ STATUS_TIME_BUDGET = 2
 STATUS_CALLBACK = 3
 STATUS_CANCELLED = 4
 STATUS_NO_FINITE = 5
+STATUS_CONVERGED = 6
 
 _STATUS = {
     STATUS_MAX_ITER: 'Maximum number of iterations reached.',
@@ -33,10 +34,14 @@ _STATUS = {
     STATUS_CALLBACK: 'Stopped by the callback.',
     STATUS_CANCELLED: 'Cancelled through stop_event.',
     STATUS_NO_FINITE: 'No finite objective value was found.',
+    STATUS_CONVERGED: 'Converged: the best value improved by at most tol over stall_iter '
+                      'iterations.',
 }
 
-#: Statuses that mean "the run ended normally and ``x`` is the best point found".
-_SUCCESS_STATUSES = (STATUS_MAX_ITER, STATUS_MAX_NFEV, STATUS_TIME_BUDGET, STATUS_CALLBACK)
+#: Statuses of a run that ended normally (``x`` is the best point found); only
+#: ``STATUS_CONVERGED`` is a success in scipy's sense, a spent budget is not.
+_NORMAL_ENDS = (STATUS_MAX_ITER, STATUS_MAX_NFEV, STATUS_TIME_BUDGET, STATUS_CALLBACK,
+                STATUS_CONVERGED)
 
 
 @dataclass(frozen=True)
@@ -55,7 +60,10 @@ class OptimizeResult:
     nfev : int
         Number of objective evaluations (rows evaluated).
     success : bool
-        True when the run ended normally with a finite ``fun``.
+        True when the convergence test (``tol`` over ``stall_iter`` iterations) stopped the
+        run with a finite ``fun``, as in scipy: a run stopped by ``max_iter``,
+        ``max_nfev``, the time budget, the callback or ``stop_event`` is not a success,
+        though ``x`` is still the best point it found (see ``status``).
     status : int
         Termination code, a key of ``_STATUS``.
     message : str
@@ -228,10 +236,12 @@ class Optimizer:
         Seed or generator; normalised once with ``numpy.random.default_rng``.
     init_pop : array_like, optional
         Initial population ``(pop_size, n_dim)`` instead of a uniform draw, so that
-        several algorithms can start from the same positions.
+        several algorithms can start from the same positions; every entry must lie
+        within the bounds (a ValueError names the first that does not).
     x0 : array_like, optional
         One or more ``(n_dim,)`` positions (warm start) that replace the first rows
-        of the initial population.
+        of the initial population; they are clipped to the bounds (a previous path
+        may leave a new search box slightly).
 
     """
 
@@ -265,6 +275,15 @@ class Optimizer:
                     f'{(self.pop_size, self.n_dim)}, got {pop.shape}')
             if not np.all(np.isfinite(pop)):
                 raise ValueError('init_pop must contain only finite values')
+            outside = np.argwhere((pop < self.lower) | (pop > self.upper))
+            if len(outside):
+                row, col = (int(v) for v in outside[0])
+                value, low, high = (float(v) for v in (pop[row, col], self.lower[col],
+                                                       self.upper[col]))
+                raise ValueError(
+                    f'init_pop must lie within the bounds: {len(outside)} entries are '
+                    f'outside, the first init_pop[{row}, {col}] = {value!r} not in '
+                    f'[{low!r}, {high!r}]')
             pop = pop.copy()
         if x0 is not None:
             starts = np.atleast_2d(np.array(x0, dtype=float))
@@ -386,7 +405,7 @@ class Optimizer:
             The result.
 
         """
-        if not math.isfinite(self.best_f) and status in _SUCCESS_STATUSES:
+        if not math.isfinite(self.best_f) and status in _NORMAL_ENDS:
             status = STATUS_NO_FINITE
         if copy:
             x, history = self.best_x.copy(), self.history
@@ -396,7 +415,7 @@ class Optimizer:
             history.flags.writeable = False
         return OptimizeResult(
             x=x, fun=float(self.best_f), nit=self.nit, nfev=self.nfev,
-            success=status in _SUCCESS_STATUSES and math.isfinite(self.best_f),
+            success=status == STATUS_CONVERGED and math.isfinite(self.best_f),
             status=status, message=_STATUS[status], history=history,
             algorithm=self.name, runtime_s=float(runtime_s))
 
@@ -412,8 +431,8 @@ def _as_vectorized(fun, vectorized):
 
 
 def minimize(fun, bounds, *, method='agwo3', pop_size=30, max_iter=500, max_nfev=None,
-             time_budget=None, rng=None, callback=None, stop_event=None, vectorized=True,
-             **options):
+             time_budget=None, tol=None, atol=0.0, stall_iter=20, rng=None, callback=None,
+             stop_event=None, vectorized=True, **options):
     """
     Minimize ``fun`` over a box with one of the registered population optimizers.
 
@@ -435,6 +454,11 @@ def minimize(fun, bounds, *, method='agwo3', pop_size=30, max_iter=500, max_nfev
         Maximum number of evaluations; a batch that would exceed it is not evaluated.
     time_budget : float, optional
         Wall-clock budget in seconds, checked before every batch.
+    tol, atol, stall_iter :
+        Convergence test, off while ``tol`` is None (the paper's fixed iteration
+        count): the run converges, with ``success`` True, once the best value improved
+        by at most ``atol + tol * |best|`` over the last ``stall_iter`` iterations.
+        See :func:`run`.
     rng : None, int or numpy.random.Generator
         Seed or generator.  The same seed gives bit-identical results.
     callback : callable, optional
@@ -450,12 +474,14 @@ def minimize(fun, bounds, *, method='agwo3', pop_size=30, max_iter=500, max_nfev
     Returns
     -------
     OptimizeResult
-        Best point, value, counters, termination status and convergence history.
+        Best point, value, counters, termination status and convergence history;
+        ``success`` is True only when the convergence test stopped the run (scipy's
+        meaning: a spent budget is not a success).
 
     Raises
     ------
     ValueError
-        On an unknown method, invalid sizes, bounds or budgets.
+        On an unknown method, invalid sizes, bounds, budgets or tolerances.
 
     """
     from agwo_planner.optim.registry import make_optimizer
@@ -471,12 +497,23 @@ def minimize(fun, bounds, *, method='agwo3', pop_size=30, max_iter=500, max_nfev
     opt = make_optimizer(method, bounds, pop_size=pop_size, max_iter=max_iter, rng=rng,
                          **options)
     evaluate = _as_vectorized(fun, vectorized)
-    return run(opt, evaluate, max_nfev=max_nfev, time_budget=time_budget,
-               callback=callback, stop_event=stop_event)
+    return run(opt, evaluate, max_nfev=max_nfev, time_budget=time_budget, tol=tol,
+               atol=atol, stall_iter=stall_iter, callback=callback, stop_event=stop_event)
+
+
+def _check_tolerances(tol, atol, stall_iter):
+    if tol is None:
+        return None
+    for name, value in (('tol', tol), ('atol', atol)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or \
+                not math.isfinite(value) or value < 0.0:
+            raise ValueError(f'{name} must be a finite number >= 0, got {value!r}')
+    return float(tol), float(atol), check_int('stall_iter', stall_iter, 1)
 
 
 def run(opt: Optimizer, evaluate: Callable, *, max_nfev: Optional[int] = None,
-        time_budget: Optional[float] = None, callback=None, stop_event=None):
+        time_budget: Optional[float] = None, tol: Optional[float] = None, atol: float = 0.0,
+        stall_iter: int = 20, callback=None, stop_event=None):
     """
     Drive an :class:`Optimizer` until a budget, the callback or ``stop_event`` stops it.
 
@@ -490,6 +527,13 @@ def run(opt: Optimizer, evaluate: Callable, *, max_nfev: Optional[int] = None,
         Evaluation budget.
     time_budget : float, optional
         Wall-clock budget in seconds.
+    tol : float, optional
+        Relative convergence tolerance; None (default) runs to a budget.
+    atol : float
+        Absolute convergence tolerance (with ``tol`` set).
+    stall_iter : int
+        Iterations over which the best value must improve by more than
+        ``atol + tol * |best|`` for the run to go on (with ``tol`` set).
     callback : callable, optional
         Called with an intermediate :class:`OptimizeResult` after every iteration.
     stop_event : threading.Event, optional
@@ -502,6 +546,7 @@ def run(opt: Optimizer, evaluate: Callable, *, max_nfev: Optional[int] = None,
 
     """
     t0 = time.perf_counter()
+    convergence = _check_tolerances(tol, atol, stall_iter)
     if max_nfev is not None and max_nfev < opt.batch_size:
         raise ValueError(f'max_nfev must be at least one batch ({opt.batch_size} evaluations), '
                          f'got {max_nfev}')
@@ -536,4 +581,15 @@ def run(opt: Optimizer, evaluate: Callable, *, max_nfev: Optional[int] = None,
             if stop:
                 status = STATUS_CALLBACK
                 break
+        if convergence is not None and opt.nit > nit_before and _converged(opt, *convergence):
+            status = STATUS_CONVERGED
+            break
     return opt.result(status, time.perf_counter() - t0)
+
+
+def _converged(opt, tol, atol, stall_iter):
+    """Return True when the best value improved <= atol + tol * |best| in stall_iter steps."""
+    if opt.nit <= stall_iter or not math.isfinite(opt.best_f):
+        return False
+    before = opt._history[opt.nit - 1 - stall_iter]
+    return bool(before - opt.best_f <= atol + tol * abs(opt.best_f))

@@ -247,7 +247,7 @@ def with_default_altitude(point, env, agl):
     """
     point = np.array(point, dtype=float)
     if point[2] == 0.0 and bool(env.terrain.contains(point[0], point[1])):
-        point[2] = float(env.terrain.cell_max(point[0], point[1])) + agl
+        point[2] = env.altitude_above_terrain(point[0], point[1], agl)
     return point
 
 
