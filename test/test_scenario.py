@@ -400,3 +400,9 @@ def test_junk_anywhere_gives_scenario_error_never_a_crash():
                 assert exc.field, (path, value, str(exc))
             count += 1
     assert count > 500
+
+
+@pytest.mark.parametrize('name', ['paper', 'christmas'])
+def test_ros_config_copy_of_a_packaged_scenario_is_identical(name):
+    packaged = ROOT / 'agwo_planner' / 'data' / 'scenarios' / f'{name}.yaml'
+    assert (ROOT / 'config' / 'scenarios' / f'{name}.yaml').read_bytes() == packaged.read_bytes()

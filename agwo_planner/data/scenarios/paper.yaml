@@ -7,7 +7,8 @@
 # (1 * length in km + 10 * threat) is about 21.5-22, the magnitude of the paper's Table 5.
 #
 # Coordinates in metres (the paper uses km): x east, y north, z up, map 0..21 km x 0..20 km.
-# This file is the source of truth; config/scenarios/paper.yaml is an identical copy for ROS.
+# agwo_planner/data/scenarios/paper.yaml is the source of truth; config/scenarios/paper.yaml
+# is an identical copy for ROS (a test keeps them identical).
 name: paper
 description: >-
   Paper section VI: S(0, 10, 3) km to G(21, 10, 2) km over a 21 x 20 km map with seven
