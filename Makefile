@@ -15,7 +15,7 @@ all: test
 $(STAMP): setup.py package.xml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[ros,test,bench]'
+	$(BIN)/pip install --quiet -e '.[ros,test,bench,dask]'
 	touch $(STAMP)
 
 install: $(STAMP)

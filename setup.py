@@ -44,6 +44,8 @@ setup(
             'ros-jazzy-common-interfaces',
         ],
         'bench': ['cma>=3.3'],
+        # agwo bench --executor tcp://HOST:PORT: the runs on a Dask distributed cluster
+        'dask': ['dask[distributed]>=2024.1'],
         'test': [
             'pytest>=7',
             'pytest-timeout',

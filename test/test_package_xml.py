@@ -15,6 +15,7 @@ ROSDEP = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'numba': 'python3-
           'tqdm': 'python3-tqdm', 'pymavlink': 'python3-pymavlink'}
 #: Imports guarded by ``except ImportError`` (features that work without them).
 OPTIONAL = {'cma',                 # the optional CMA-ES baseline of the benchmarks
+            'distributed',         # agwo bench --executor tcp://... (extra 'dask'; no rosdep key)
             'domain_coordinator'}  # agwo ros-demo falls back to ROS_DOMAIN_ID
 
 

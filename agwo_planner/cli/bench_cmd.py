@@ -8,13 +8,34 @@ path-planning comparison (Table 5, Figures 7-9; ``--suite maps`` the map suite o
 increasing difficulty, old against new default planner) and ``agwo bench speed`` the
 timing and memory benchmark.
 
-Heavy imports (the runner, matplotlib, tqdm) happen only when a benchmark runs, so
-that ``agwo --help`` stays fast.
+``--executor`` says where the runs of ``functions`` and ``plan`` go: a local process
+pool (``process``, the default, ``--workers`` processes) or the workers of a Dask
+distributed cluster (``tcp://HOST:PORT``, the scheduler's address), through
+``distributed``'s :class:`concurrent.futures.Executor`.  Every run's seed depends only
+on the run, never on the worker, so both give the same records.
+
+Heavy imports (the runner, matplotlib, tqdm, distributed) happen only when a benchmark
+runs, so that ``agwo --help`` stays fast.
 """
 
+import asyncio
+import contextlib
 import json
+import math
 import os
 import sys
+from urllib.parse import urlsplit
+
+#: What ``--executor`` accepts (its help and the message of a bad value).
+EXECUTORS = ("'process' (a local process pool of --workers processes, the default) or a "
+             'Dask scheduler address tcp://HOST:PORT (dask://HOST:PORT means the same)')
+#: URL schemes of a Dask scheduler address; both mean Dask's TCP transport.
+DASK_SCHEMES = ('tcp', 'dask')
+#: Seconds to wait for the scheduler to answer (and for it to have a worker).
+DEFAULT_EXECUTOR_TIMEOUT_S = 10.0
+DASK_INSTALL = "pip install 'agwo_planner[dask]' (or pip install 'dask[distributed]')"
+_WORKERS_WITH_DASK = ('--workers sizes the local process pool; with --executor {address} the '
+                      "cluster's workers run the tasks (dask worker --nworkers N)")
 
 
 def add_parser(subparsers):
@@ -56,8 +77,7 @@ def add_parser(subparsers):
     fun.add_argument('--shifted', action='store_true',
                      help='use shifted functions f(x - o) (exposes origin bias)')
     fun.add_argument('--seed', type=int, default=0, help='base seed >= 0 (default %(default)s)')
-    fun.add_argument('--workers', type=int, default=None,
-                     help='worker processes (default: os.cpu_count())')
+    _add_executor(fun)
     fun.add_argument('--json', metavar='FILE', default=None,
                      help='write settings and records as JSON to FILE')
     fun.add_argument('--plot', metavar='DIR', default=None,
@@ -69,10 +89,21 @@ def add_parser(subparsers):
     return bench
 
 
+def _add_executor(parser):
+    parser.add_argument('--executor', default='process', metavar='EXECUTOR',
+                        help=f'where the runs go: {EXECUTORS}')
+    parser.add_argument('--executor-timeout', type=float, default=DEFAULT_EXECUTOR_TIMEOUT_S,
+                        metavar='SECONDS',
+                        help='seconds to wait for a Dask scheduler and its first worker '
+                             '(default %(default)s)')
+    parser.add_argument('--workers', type=int, default=None,
+                        help='processes of the local pool (default: os.cpu_count()); a Dask '
+                             "cluster's workers are started with the cluster")
+
+
 def _add_common(parser, workers=True):
     if workers:
-        parser.add_argument('--workers', type=int, default=None,
-                            help='worker processes (default: os.cpu_count())')
+        _add_executor(parser)
     parser.add_argument('--json', metavar='FILE', default=None,
                         help='write settings and records as JSON to FILE')
     parser.add_argument('--plot', metavar='DIR', default=None,
@@ -148,12 +179,164 @@ def _check_output_paths(args):
         check_output_dir(args.plot, '--plot')
 
 
-def _checked_workers(args):
-    """Validate the output paths and ``--workers``; return the number of workers."""
+def _check_executor_args(args):
+    """Validate the output paths, ``--executor``, ``--executor-timeout`` and ``--workers``."""
     _check_output_paths(args)
+    address = parse_executor(args.executor)
     if args.workers is not None and args.workers < 1:
         raise ValueError(f'--workers must be >= 1, got {args.workers}')
-    return args.workers or os.cpu_count() or 1
+    if address is not None and args.workers is not None:
+        raise ValueError(_WORKERS_WITH_DASK.format(address=address))
+    timeout = args.executor_timeout
+    if not (math.isfinite(timeout) and timeout > 0):
+        raise ValueError(f'--executor-timeout must be a positive number of seconds, '
+                         f'got {timeout}')
+
+
+def parse_executor(text):
+    """
+    Return the Dask scheduler address that ``--executor`` names, None for the process pool.
+
+    Parameters
+    ----------
+    text : str
+        ``process`` or ``tcp://HOST:PORT`` / ``dask://HOST:PORT`` (scheme case-insensitive;
+        an IPv6 host in brackets).
+
+    Returns
+    -------
+    str or None
+        ``tcp://HOST:PORT``, or None for ``process``.
+
+    Raises
+    ------
+    ValueError
+        On any other value, or an address without a host or a port in 1-65535.
+
+    """
+    value = str(text).strip()
+    if value.lower() == 'process':
+        return None
+    scheme, sep, rest = value.partition('://')
+    if not (sep and scheme.lower() in DASK_SCHEMES):
+        raise ValueError(f'--executor must be {EXECUTORS}, got {text!r}')
+    parts = urlsplit(f'tcp://{rest}')
+    try:
+        port = parts.port
+    except ValueError:                      # not a number, or out of 0-65535
+        port = None
+    extra = parts.path or parts.query or parts.fragment or parts.username is not None
+    if not parts.hostname or not port or extra:
+        raise ValueError(f'--executor {text!r}: a Dask scheduler address is tcp://HOST:PORT '
+                         '(a host name or IP address and a port in 1-65535, nothing after '
+                         'it), e.g. tcp://127.0.0.1:8786')
+    return f'tcp://{parts.netloc}'
+
+
+@contextlib.contextmanager
+def open_executor(spec, workers=None, timeout_s=DEFAULT_EXECUTOR_TIMEOUT_S):
+    """
+    Open the executor that ``--executor`` names and close it (and its client) afterwards.
+
+    Parameters
+    ----------
+    spec : str
+        ``process`` or a Dask scheduler address (see :func:`parse_executor`).
+    workers : int, optional
+        Processes of the local pool (default ``os.cpu_count()``); must be None with Dask.
+    timeout_s : float
+        Seconds to wait for the scheduler to answer and for its first worker.
+
+    Yields
+    ------
+    tuple
+        ``(executor, info)``: a :class:`concurrent.futures.Executor` and a JSON-ready dict
+        (``kind`` ``process`` or ``dask``, ``workers``; for Dask also ``address`` and
+        ``threads``).
+
+    Raises
+    ------
+    ValueError
+        On a bad ``spec``, when ``distributed`` is not installed, when the scheduler does
+        not answer or has no worker within ``timeout_s``, or when a worker lacks
+        agwo_planner (or has another version of it).
+
+    """
+    address = parse_executor(spec)
+    if address is None:
+        from concurrent.futures import ProcessPoolExecutor
+
+        count = workers or os.cpu_count() or 1
+        with ProcessPoolExecutor(max_workers=count) as pool:
+            yield pool, {'kind': 'process', 'workers': count}
+        return
+    if workers is not None:
+        raise ValueError(_WORKERS_WITH_DASK.format(address=address))
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ValueError(f'--executor {address} needs Dask distributed, which is not '
+                         f'installed: {DASK_INSTALL}') from None
+    try:
+        _handshake(address, timeout_s)
+        client = Client(address, timeout=timeout_s, set_as_default=False)
+    except (OSError, asyncio.TimeoutError) as exc:      # refused, silent, unresolvable
+        reason = f': {exc}' if str(exc) else ' (no handshake)'
+        raise ValueError(f'cannot reach the Dask scheduler at {address} within '
+                         f'{timeout_s:g} s (--executor-timeout){reason}') from None
+    with client:
+        yield client.get_executor(pure=False), _cluster_info(client, address, timeout_s)
+
+
+def _handshake(address, timeout_s):
+    """
+    Connect to ``address`` and complete Dask's handshake within ``timeout_s`` seconds.
+
+    ``Client(timeout=...)`` bounds the TCP connect but not the handshake after it
+    (dask/distributed#7698), so a port that accepts and never answers (not a scheduler)
+    would hang it; this probe is bounded as a whole.
+    """
+    from distributed.comm import connect
+
+    async def probe():
+        comm = await connect(address, timeout=timeout_s)
+        await comm.close()
+
+    asyncio.run(asyncio.wait_for(probe(), timeout_s))
+
+
+def _cluster_info(client, address, timeout_s):
+    """Wait for a worker, check that every worker has this agwo_planner; describe them."""
+    from pkgutil import resolve_name
+
+    from agwo_planner import __version__ as mine
+
+    try:
+        client.wait_for_workers(1, timeout=timeout_s)
+    except TimeoutError:
+        raise ValueError(f'the Dask scheduler at {address} has no worker after {timeout_s:g} s '
+                         f'(--executor-timeout); start some: dask worker {address}') from None
+    try:                                    # imports agwo_planner on every worker
+        theirs = client.run(resolve_name, 'agwo_planner:__version__')
+    except ImportError:
+        raise ValueError(f'a worker of the Dask cluster at {address} cannot import '
+                         'agwo_planner: install it on every worker (pip install '
+                         "'agwo_planner[dask]')") from None
+    other = sorted({v for v in theirs.values() if v != mine})
+    if other:
+        raise ValueError(f'workers of the Dask cluster at {address} run agwo_planner '
+                         f'{", ".join(other)}, this command {mine}: install one version')
+    threads = client.nthreads()
+    return {'kind': 'dask', 'address': address, 'workers': len(threads),
+            'threads': int(sum(threads.values()))}
+
+
+def _where(info):
+    """Return ``'on 2 worker(s)'`` or the Dask cluster's address, workers and threads."""
+    if info['kind'] == 'dask':
+        return (f"on the Dask cluster at {info['address']} ({info['workers']} worker(s), "
+                f"{info['threads']} thread(s))")
+    return f"on {info['workers']} worker(s)"
 
 
 def run_functions(args):
@@ -176,21 +359,19 @@ def run_functions(args):
         On bad input (reported by ``main`` with exit code 2).
 
     """
-    from concurrent.futures import ProcessPoolExecutor
-
     from agwo_planner.bench.functions import (format_table, plot_convergence,
                                               run_function_benchmark)
 
-    workers = _checked_workers(args)
-    with ProcessPoolExecutor(max_workers=workers) as executor:
+    _check_executor_args(args)
+    with open_executor(args.executor, args.workers, args.executor_timeout) as (executor, info):
         result = run_function_benchmark(
             args.algorithms, args.functions, runs=args.runs, pop_size=args.pop,
             max_iter=args.iters, preset=args.preset, shifted=args.shifted, seed=args.seed,
             executor=executor, progress=not args.no_progress)
     print(format_table(result))
-    print(f'runtime {result.runtime_s:.1f} s on {workers} worker(s)')
+    print(f'runtime {result.runtime_s:.1f} s {_where(info)}')
     if args.json is not None:
-        _write_json(args.json, result.to_dict())
+        _write_json(args.json, {**result.to_dict(), 'executor': info})
     if args.plot is not None:
         paths = plot_convergence(result, args.plot)
         print(f'wrote {len(paths)} plot(s) to {args.plot}', file=sys.stderr)
@@ -224,36 +405,32 @@ def run_plan(args):
         On bad input (reported by ``main`` with exit code 2).
 
     """
-    from concurrent.futures import ProcessPoolExecutor
-
     from agwo_planner.bench.planning import (format_plan_table, plot_plan_figures,
                                              run_plan_benchmark)
 
-    workers = _checked_workers(args)
+    _check_executor_args(args)
     if args.suite is not None or args.maps is not None:
-        return _run_suite(args, workers)
+        return _run_suite(args)
     overrides = {} if args.waypoints is None else {'n_waypoints': args.waypoints}
-    with ProcessPoolExecutor(max_workers=workers) as executor:
+    with open_executor(args.executor, args.workers, args.executor_timeout) as (executor, info):
         result = run_plan_benchmark(
             args.scenarios, args.algorithms, runs=args.runs, preset=args.preset,
             pop_size=args.pop, max_iter=args.iters, seed=args.seed, executor=executor,
             progress=not args.no_progress, **overrides)
     print(format_plan_table(result))
     load = result.machine['start']['loadavg_1_5_15']
-    print(f'runtime {result.runtime_s:.1f} s on {workers} worker(s); load average at start '
+    print(f'runtime {result.runtime_s:.1f} s {_where(info)}; load average at start '
           f'{load}, at end {result.machine["end_loadavg_1_5_15"]}')
     if args.json is not None:
-        _write_json(args.json, result.to_dict())
+        _write_json(args.json, {**result.to_dict(), 'executor': info})
     if args.plot is not None:
         paths = plot_plan_figures(result, args.plot)
         print(f'wrote {len(paths)} plot(s) to {args.plot}', file=sys.stderr)
     return 0
 
 
-def _run_suite(args, workers):
+def _run_suite(args):
     """Run ``agwo bench plan --suite``: the map suite, its tables and targets."""
-    from concurrent.futures import ProcessPoolExecutor
-
     from agwo_planner.bench.planning import format_suite_table, run_map_suite, SUITE_PEERS
 
     if args.plot is not None:
@@ -265,16 +442,16 @@ def _run_suite(args, workers):
                          'corrected presets)')
     selection = args.maps if args.maps is not None else (args.suite or 'maps')
     peers = SUITE_PEERS if args.algorithms is None else args.algorithms
-    with ProcessPoolExecutor(max_workers=workers) as executor:
+    with open_executor(args.executor, args.workers, args.executor_timeout) as (executor, info):
         result = run_map_suite(selection, peers, runs=args.runs, pop_size=args.pop,
                                max_iter=args.iters, seed=args.seed, map_seed=args.map_seed,
                                executor=executor, progress=not args.no_progress)
     print(format_suite_table(result))
-    print(f'runtime {result.runtime_s:.1f} s on {workers} worker(s); load average at start '
+    print(f'runtime {result.runtime_s:.1f} s {_where(info)}; load average at start '
           f"{result.machine['start']['loadavg_1_5_15']}, at end "
           f"{result.machine['end_loadavg_1_5_15']}")
     if args.json is not None:
-        _write_json(args.json, result.to_dict())
+        _write_json(args.json, {**result.to_dict(), 'executor': info})
     return 0
 
 
