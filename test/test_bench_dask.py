@@ -47,20 +47,35 @@ def _one_line_error(argv, capsys):
     return err
 
 
+def _on_both(argv, address, tmp_path, capsys, plot=False):
+    """Run ``argv`` on the cluster at ``address``, then on a one-process pool."""
+    outs, docs = [], []
+    for name, where in (('dask', ['--executor', address]),
+                        ('local', ['--executor', 'process', '--workers', '1'])):
+        extra = ['--plot', str(tmp_path / name)] if plot else []
+        outs.append(_run(argv + where + extra + ['--json', str(tmp_path / f'{name}.json')],
+                         capsys))
+        docs.append(json.loads((tmp_path / f'{name}.json').read_text()))
+    return outs, docs
+
+
+def _without_times(records):
+    """Return records without wall-clock fields (they differ between any two runs)."""
+    def clean(value):
+        if isinstance(value, dict):
+            return {k: clean(v) for k, v in value.items() if 'time' not in k}
+        return value
+    return [clean(r) for r in records]
+
+
 def test_functions_on_the_cluster_equal_the_process_pool(cluster, tmp_path, capsys):
     port = cluster.scheduler_address.rsplit(':', 1)[1]
-    dask_out = _run(FUNCTIONS + ['--executor', f'dask://127.0.0.1:{port}',
-                                 '--json', str(tmp_path / 'dask.json'),
-                                 '--plot', str(tmp_path / 'dask')], capsys)
-    local_out = _run(FUNCTIONS + ['--executor', 'process', '--workers', '1',
-                                  '--json', str(tmp_path / 'local.json'),
-                                  '--plot', str(tmp_path / 'local')], capsys)
+    (dask_out, local_out), (on_dask, local) = _on_both(
+        FUNCTIONS, f'dask://127.0.0.1:{port}', tmp_path, capsys, plot=True)
     assert (f'on the Dask cluster at tcp://127.0.0.1:{port} (1 worker(s), 2 thread(s))'
             in dask_out)
     assert 'on 1 worker(s)' in local_out
     assert _table(dask_out) == _table(local_out)
-    on_dask = json.loads((tmp_path / 'dask.json').read_text())
-    local = json.loads((tmp_path / 'local.json').read_text())
     assert on_dask['executor'] == {'kind': 'dask', 'address': f'tcp://127.0.0.1:{port}',
                                    'workers': 1, 'threads': 2}
     assert local['executor'] == {'kind': 'process', 'workers': 1}
@@ -74,26 +89,25 @@ def test_functions_on_the_cluster_equal_the_process_pool(cluster, tmp_path, caps
         assert (tmp_path / 'dask' / name).read_bytes() == (tmp_path / 'local' / name).read_bytes()
 
 
-def _without_times(runs):
-    """Return the run records without wall-clock fields (they differ between any two runs)."""
-    def clean(value):
-        if isinstance(value, dict):
-            return {k: clean(v) for k, v in value.items() if 'time' not in k}
-        return value
-    return [clean(r) for r in runs]
-
-
 def test_plan_on_the_cluster_equals_the_process_pool(cluster, tmp_path, capsys):
-    dask_out = _run(PLAN + ['--executor', cluster.scheduler_address,
-                            '--json', str(tmp_path / 'dask.json')], capsys)
-    _run(PLAN + ['--workers', '1', '--json', str(tmp_path / 'local.json')], capsys)
+    (dask_out, _), (on_dask, local) = _on_both(PLAN, cluster.scheduler_address, tmp_path,
+                                               capsys)
     assert f'on the Dask cluster at {cluster.scheduler_address}' in dask_out
-    on_dask = json.loads((tmp_path / 'dask.json').read_text())
-    local = json.loads((tmp_path / 'local.json').read_text())
     assert len(on_dask['runs']) == 4 and all(r['verified'] for r in on_dask['runs'])
     assert _without_times(on_dask['runs']) == _without_times(local['runs'])   # knots too
     assert _without_times(on_dask['records']) == _without_times(local['records'])
     assert on_dask['settings'] == local['settings']
+
+
+def test_map_suite_on_the_cluster_equals_the_process_pool(cluster, tmp_path, capsys):
+    suite = ['bench', 'plan', '--suite', 'maps', '--maps', 'occ_open', '--algorithms', 'de',
+             '--runs', '2', '--pop', '8', '--iters', '5', '--no-progress']
+    (dask_out, _), (on_dask, local) = _on_both(suite, cluster.scheduler_address, tmp_path,
+                                               capsys)
+    assert 'map suite: 1 maps' in dask_out
+    assert len(on_dask['runs']) == 6                       # old default, new default, de
+    assert _without_times(on_dask['runs']) == _without_times(local['runs'])
+    assert _without_times(on_dask['records']) == _without_times(local['records'])
 
 
 @pytest.mark.parametrize('speaks', [False, True], ids=['refused', 'silent'])

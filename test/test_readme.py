@@ -10,15 +10,19 @@ Every line of every ```bash block is classified by one stated rule:
   read the files earlier ones wrote), without AGWO_DATA_DIR;
 * ``mission upload`` / ``mission download`` need a vehicle: the scripted autopilot of
   test/mavlink_testkit.py stands in, and the URL's port is replaced by the stand-in's
-  free port (the only rewriting done);
+  free port;
+* ``--executor tcp://127.0.0.1:PORT`` needs a Dask scheduler: a LocalCluster (one worker
+  process) stands in, and PORT is replaced by its port (the only other rewriting done);
 * skipped: ``make`` targets (set-up and whole-suite runs), ROS commands (``ros2``, the
   ``planner_node`` executable, ``agwo ros-demo``: test/test_ros_*.py cover them), the
-  colcon workspace set-up (``~/ws``, ``rosdep``, ``colcon``, ``source install/``) and
+  colcon workspace set-up (``~/ws``, ``rosdep``, ``colcon``, ``source install/``),
+  ``dask scheduler`` / ``dask worker`` (servers; the LocalCluster stands in) and
   ``scripts/*.py`` benchmarks (long by design; they print JSON).
 
 Any other kind of line fails the test, so a new kind of example has to be given a rule.
 """
 
+from contextlib import ExitStack
 import os
 from pathlib import Path
 import re
@@ -39,7 +43,9 @@ ORIGIN = (-35.36, 149.16, 584.0)
 SKIP = (re.compile(r'^make\b'), re.compile(r'^ros2\b'), re.compile(r'^\.venv/bin/planner_node\b'),
         re.compile(r'^\.venv/bin/agwo ros-demo\b'),
         re.compile(r'^(nice( -n \d+)? )?\.venv/bin/python scripts/\S+\.py\b'),
-        re.compile(r"^((mkdir -p|cd) '?~/ws|rosdep |colcon |source install/)"))
+        re.compile(r"^((mkdir -p|cd) '?~/ws|rosdep |colcon |source install/)"),
+        re.compile(r'^\.venv/bin/dask (scheduler|worker)\b'))
+CLUSTER = re.compile(r'\btcp://127\.0\.0\.1:\d+\b')
 
 
 def readme_commands():
@@ -75,7 +81,7 @@ def readme_commands():
 
 def classify(command):
     """
-    Return ``'run'``, ``'vehicle'`` or ``'skip'`` for a README command, or None.
+    Return ``'run'``, ``'vehicle'``, ``'cluster'`` or ``'skip'`` for a README command, or None.
 
     Parameters
     ----------
@@ -92,6 +98,8 @@ def classify(command):
         return 'skip'
     if re.match(r'^\.venv/bin/agwo mission (upload|download)\b', command):
         return 'vehicle'
+    if command.startswith('.venv/bin/agwo bench ') and '--executor tcp://' in command:
+        return 'cluster'
     if command.startswith('.venv/bin/agwo '):
         return 'run'
     return None
@@ -112,7 +120,8 @@ def test_readme_commands_run_as_written(tmp_path):
         0.0, 10000.0))
     ran = []
     home = home_near(ORIGIN, east_m=1.0, north_m=10000.0, up_m=ground)
-    with FakeAutopilot(ardupilot=True, home=home) as vehicle:
+    with FakeAutopilot(ardupilot=True, home=home) as vehicle, ExitStack() as stack:
+        cluster = None
         for number, command in readme_commands():
             rule = classify(command)
             if rule == 'skip':
@@ -122,6 +131,14 @@ def test_readme_commands_run_as_written(tmp_path):
             if rule == 'vehicle':
                 argv = [re.sub(r'^(udpout:127\.0\.0\.1:)\d+$', rf'\g<1>{vehicle.port}', a)
                         for a in argv]
+            if rule == 'cluster':
+                if cluster is None:
+                    from distributed import LocalCluster
+
+                    cluster = stack.enter_context(LocalCluster(
+                        n_workers=1, threads_per_worker=1, protocol='tcp://',
+                        host='127.0.0.1', dashboard_address=':0'))
+                argv = [CLUSTER.sub(cluster.scheduler_address, a) for a in argv]
             env = {k: v for k, v in os.environ.items() if k != 'AGWO_DATA_DIR'}
             done = subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, text=True,
                                   timeout=120)
@@ -131,6 +148,7 @@ def test_readme_commands_run_as_written(tmp_path):
             ran.append(command)
         assert vehicle.uploads == 1
     assert any('mission upload' in c for c in ran) and any('download' in c for c in ran)
+    assert any('--executor tcp://' in c for c in ran)
     for name in ('plan.json', 'mission.plan', 'mission.waypoints', 'report.json',
-                 'vehicle.plan', 'f.json', 'speed.json'):
+                 'vehicle.plan', 'f.json', 'speed.json', 'f_dask.json'):
         assert (tmp_path / name).stat().st_size > 100, name
