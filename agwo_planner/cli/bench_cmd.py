@@ -18,7 +18,6 @@ Heavy imports (the runner, matplotlib, tqdm, distributed) happen only when a ben
 runs, so that ``agwo --help`` stays fast.
 """
 
-import asyncio
 import contextlib
 import json
 import math
@@ -280,10 +279,9 @@ def open_executor(spec, workers=None, timeout_s=DEFAULT_EXECUTOR_TIMEOUT_S):
     try:
         _handshake(address, timeout_s)
         client = Client(address, timeout=timeout_s, set_as_default=False)
-    except (OSError, asyncio.TimeoutError) as exc:      # refused, silent, unresolvable
-        reason = f': {exc}' if str(exc) else ' (no handshake)'
+    except OSError as exc:                  # refused, silent, unresolvable (TimeoutError)
         raise ValueError(f'cannot reach the Dask scheduler at {address} within '
-                         f'{timeout_s:g} s (--executor-timeout){reason}') from None
+                         f'{timeout_s:g} s (--executor-timeout): {exc}') from None
     with client:
         yield client.get_executor(pure=False), _cluster_info(client, address, timeout_s)
 
@@ -295,14 +293,25 @@ def _handshake(address, timeout_s):
     ``Client(timeout=...)`` bounds the TCP connect but not the handshake after it
     (dask/distributed#7698), so a port that accepts and never answers (not a scheduler)
     would hang it; this probe is bounded as a whole.
+
+    Raises
+    ------
+    OSError
+        When nothing answers (``TimeoutError`` when no handshake came in time).
+
     """
+    import asyncio
+
     from distributed.comm import connect
 
     async def probe():
         comm = await connect(address, timeout=timeout_s)
         await comm.close()
 
-    asyncio.run(asyncio.wait_for(probe(), timeout_s))
+    try:
+        asyncio.run(asyncio.wait_for(probe(), timeout_s))
+    except asyncio.TimeoutError:            # not an OSError before Python 3.11
+        raise TimeoutError('no Dask handshake') from None
 
 
 def _cluster_info(client, address, timeout_s):
