@@ -133,6 +133,16 @@ def test_a_scheduler_without_workers_exits_2(capsys):
     assert f'the Dask scheduler at {empty.scheduler_address} has no worker after 0.5 s' in err
 
 
+def test_workers_with_another_agwo_planner_are_refused(cluster, monkeypatch, capsys):
+    import agwo_planner
+
+    installed = agwo_planner.__version__
+    monkeypatch.setattr(agwo_planner, '__version__', '9.9.9')    # this side only
+    err = _one_line_error(FUNCTIONS + ['--executor', cluster.scheduler_address], capsys)
+    assert (f'workers of the Dask cluster at {cluster.scheduler_address} run agwo_planner '
+            f'{installed}, this command 9.9.9') in err
+
+
 @pytest.mark.parametrize('value, needle', [
     ('thread', "--executor must be 'process'"),
     ('tls://127.0.0.1:8786', "--executor must be 'process'"),
