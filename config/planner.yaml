@@ -90,7 +90,8 @@
     n_routes: 3
     route_cells: 40000
     seed_share: 0.5
-    polish: auto                    # auto | powell | off
-    polish_nfev: 1000
+    polish: auto                    # auto (cmaes when seeded) | cmaes | powell | off
+    polish_nfev: 2000
     stall_iter: 75                  # seeded searches: stop after 75 iterations without progress
     stall_tol: 1.0e-05
+    seeded_iter_share: 0.2          # seeded searches run 0.2 x max_iter, then the polish

@@ -180,16 +180,17 @@ def test_plan_blocked_line_succeeds_and_is_verified():
     env = ridge_env()
     result = plan(env, START, GOAL, FAST)
     assert result.success, result.reason
-    # the default polish spends its evaluations on top of the optimizer's budget
+    # a route-seeded search runs seeded_iter_share of the iterations (0.2 x 80), the
+    # default polish spends its evaluations on top
     assert 0 < result.polish_nfev <= FAST.polish_nfev
-    assert result.code == 'OK' and result.nfev == 20 * 80 + result.polish_nfev
-    assert result.nit == 80
+    assert result.code == 'OK' and result.nfev == 20 * 16 + result.polish_nfev
+    assert result.nit == 16
     assert result.min_clearance_m >= 10.0
     assert result.length_m >= math.dist(START, GOAL)
     assert np.allclose(result.path[0], START) and np.allclose(result.path[-1], GOAL)
     assert result.cost['penalty'] == 0.0
     assert result.cost['total'] == pytest.approx(result.cost['fuel'] + result.cost['threat'])
-    assert len(result.history) == 80 and np.all(np.diff(result.history) <= 0)
+    assert len(result.history) == 16 and np.all(np.diff(result.history) <= 0)
     again = plan(env, START, GOAL, FAST)
     assert np.array_equal(again.path, result.path)             # same seed, same plan
     data = result.to_dict()

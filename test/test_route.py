@@ -3,7 +3,9 @@
 """Route stage (coarse-grid corridors) and the planner's route seeding."""
 
 from agwo_planner.env.model import Environment, GaussianPeak, Grid, NoFlyZone
-from agwo_planner.planning.planner import plan, PlannerConfig, route_waypoints
+from agwo_planner.planning.cost import CostWeights, PathCost
+from agwo_planner.planning.encoding import PathEncoding
+from agwo_planner.planning.planner import plan, PlannerConfig, polish, route_waypoints
 from agwo_planner.planning.route import coarse_grid, find_routes, NO_ROUTE, OK
 from agwo_planner.planning.verify import verify_path
 import numpy as np
@@ -151,7 +153,8 @@ def test_stall_stop_ends_a_seeded_search_and_not_an_unseeded_one():
     dem = Grid(np.full((61, 61), 100.0), 0.0, 0.0, 100.0, 100.0)
     env = Environment.from_dem(dem, peaks=[GaussianPeak(3000.0, 3000.0, 2000.0, 600.0, 600.0)])
     start, goal = (0.0, 3000.0, 900.0), (6000.0, 3000.0, 800.0)
-    config = PlannerConfig(pop_size=12, max_iter=400, seed=3, stall_iter=10, polish='off')
+    config = PlannerConfig(pop_size=12, max_iter=400, seed=3, stall_iter=10, polish='off',
+                           seeded_iter_share=1.0)
     stopped = plan(env, start, goal, config)
     assert stopped.success and 200 <= stopped.nit < 400 and stopped.nfev == 12 * stopped.nit
     h = stopped.history
@@ -189,7 +192,86 @@ def test_seeded_plan_with_32_waypoints_verifies():
 @pytest.mark.parametrize('field, value', [
     ('seeding', 'corridor'), ('polish', 'nelder-mead'), ('encoding', 'route'), ('n_routes', 0),
     ('route_cells', 2_000_000), ('seed_share', 0.0), ('seed_share', 1.5), ('polish_nfev', 0),
-    ('n_waypoints', 0), ('stall_iter', -1), ('stall_tol', -1e-3)])
+    ('n_waypoints', 0), ('stall_iter', -1), ('stall_tol', -1e-3), ('seeded_iter_share', 0.0),
+    ('seeded_iter_share', 1.5), ('polish', 'nelder-mead')])
 def test_new_config_fields_are_validated(field, value):
     with pytest.raises(ValueError, match=field):
         PlannerConfig(**{field: value})
+
+
+def _peak_problem():
+    """Return a 6 x 6 km map with one mountain on the line, a start vector and its cost."""
+    dem = Grid(np.full((61, 61), 100.0), 0.0, 0.0, 100.0, 100.0)
+    env = Environment.from_dem(dem, peaks=[GaussianPeak(3000.0, 3000.0, 2000.0, 600.0, 600.0)])
+    start, goal = (0.0, 3000.0, 900.0), (6000.0, 3000.0, 800.0)
+    enc = PathEncoding.build('stations', start, goal, 5, env.extent, (110.0, 2600.0))
+    cost = PathCost(env, enc, CostWeights(), 10.0, 300.0, n_samples=64, search_margin_m=15.0)
+    # a feasible detour: 1500 m to the side at 1000 m, off the mountain
+    x = np.concatenate([np.full(5, 1500.0), np.full(5, 1000.0)])
+    return cost, x
+
+
+def test_batched_polish_never_worse_within_budget_and_deterministic():
+    cost, x = _peak_problem()
+    f0 = float(cost(x[None])[0])
+    x1, f1, used = polish(cost, x, 500, rng=7)
+    assert used == 500 and f1 < f0 - 1e-3                  # the whole budget, and a gain
+    assert f1 == pytest.approx(float(cost(x1[None])[0]), rel=1e-12)
+    lower, upper = cost.encoding.bounds[:, 0], cost.encoding.bounds[:, 1]
+    assert np.all(x1 >= lower) and np.all(x1 <= upper)
+    x2, f2, used2 = polish(cost, x, 500, rng=7)
+    assert np.array_equal(x1, x2) and f1 == f2 and used2 == used      # one seed, one result
+    x3, f3, _ = polish(cost, x, 500, rng=8)
+    assert not np.array_equal(x1, x3)
+    # budgets that end inside a batch are met exactly; a budget of 1 evaluates the start
+    for budget in (1, 2, 20, 33):
+        xb, fb, ub = polish(cost, x, budget, rng=1)
+        assert ub == budget and fb <= f0
+    xb, fb, ub = polish(cost, x, 1, rng=1)
+    assert np.array_equal(xb, x) and fb == f0
+    # from a local optimum (the polished point) it cannot return anything worse
+    x4, f4, _ = polish(cost, x1, 200, rng=3)
+    assert f4 <= f1
+    with pytest.raises(ValueError, match='method'):
+        polish(cost, x, 10, method='nelder-mead')
+    with pytest.raises(ValueError, match='max_nfev'):
+        polish(cost, x, 0)
+
+
+def test_batched_polish_calls_the_cost_once_per_generation():
+    from agwo_planner.planning import planner as planner_module
+    rows = []
+
+    def fun(U):
+        rows.append(len(U))
+        return ((U - 0.3) ** 2 * np.logspace(0, 3, U.shape[1])).sum(1)
+
+    def run(budget):
+        rows.clear()
+        return planner_module._local_cmaes(fun, np.full(8, 0.5), budget,
+                                           np.random.default_rng(0))
+
+    u, f, used = run(1 + 16 * 50 + 5)
+    # one start row, then whole generations of POLISH_POPSIZE; the last one cut to the budget
+    assert planner_module.POLISH_POPSIZE == 16
+    assert rows[0] == 1 and set(rows[1:-1]) == {16} and rows[-1] == 5
+    assert sum(rows) == used == 806
+    # an ill-conditioned ellipsoid (axis ratio 32) from 0.2 away with a step of 0.01 of the
+    # box: the step and the shape adapt, and it stops once the step is below POLISH_XTOL
+    u, f, used = run(10_000)
+    assert used < 10_000 and sum(rows) == used
+    assert f < 1e-9 and np.abs(u - 0.3).max() < 1e-4
+
+
+def test_seeded_search_runs_its_share_of_the_iterations_then_polishes():
+    cost, _ = _peak_problem()
+    env = cost.env
+    start, goal = (0.0, 3000.0, 900.0), (6000.0, 3000.0, 800.0)
+    config = PlannerConfig(pop_size=12, max_iter=100, seed=3, stall_iter=0)
+    short = plan(env, start, goal, config)
+    assert short.success and short.nit == 20                   # 0.2 x 100 (the default)
+    assert short.nfev == 12 * 20 + short.polish_nfev and short.polish_nfev == 2000
+    whole = plan(env, start, goal, config.replace(seeded_iter_share=1.0, polish='off'))
+    assert whole.nit == 100 and whole.polish_nfev == 0
+    unseeded = plan(env, start, goal, config.replace(seeding='none'))
+    assert unseeded.nit == 100 and unseeded.polish_nfev == 0

@@ -94,11 +94,11 @@ def add_plan_arguments(parser):
     opt.add_argument('--route-cells', type=int, metavar='N',
                      help='largest coarse grid of the route stage in cells (default '
                           '40000, at most 1000000)')
-    opt.add_argument('--polish', choices=('auto', 'powell', 'off'),
+    opt.add_argument('--polish', choices=('auto', 'cmaes', 'powell', 'off'),
                      help='local polish of the best candidate (default auto: '
-                          'powell with route seeding, off without)')
+                          'cmaes, a batched local CMA-ES, with route seeding, off without)')
     opt.add_argument('--polish-nfev', type=int, metavar='N',
-                     help='evaluation budget of the polish (default 1000)')
+                     help='evaluation budget of the polish (default 2000)')
     opt.add_argument('--time-budget', type=float, metavar='S',
                      help='wall-clock budget in seconds (default: none, the iterations bound '
                           'the run)')

@@ -29,7 +29,6 @@ from agwo_planner.planning.route import DEFAULT_MAX_CELLS, find_routes, MAX_CELL
 from agwo_planner.planning.verify import (CEILING, check_endpoint, INVALID_PATH, OK,
                                           verify_path)
 import numpy as np
-from scipy.optimize import minimize
 
 CANCELLED = Code.CANCELLED
 TIMEOUT = Code.TIMEOUT
@@ -39,8 +38,13 @@ NO_VALID_PATH = Code.NO_VALID_PATH
 SEEDINGS = ('route', 'none')
 #: Encodings a config may name; ``auto`` = ``stations``, or ``free3d`` for a route that turns back.
 ENCODING_CHOICES = ('auto',) + ENCODINGS
-#: Local polish of the best candidate; ``auto`` = ``powell`` with route seeding, else ``off``.
-POLISHES = ('auto', 'powell', 'off')
+#: Local polish of the best candidate; ``auto`` = ``cmaes`` with route seeding, else ``off``.
+POLISHES = ('auto', 'cmaes', 'powell', 'off')
+#: Local CMA-ES polish: initial step (share of the search box), candidates per cost call,
+#: and the step (share of the box) below which it stops.
+POLISH_SIGMA = 0.01
+POLISH_POPSIZE = 16
+POLISH_XTOL = 1e-6
 #: Fewest and most waypoints the route's shape may ask for (``n_waypoints=None``).
 MIN_ROUTE_WAYPOINTS = 4
 MAX_ROUTE_WAYPOINTS = 32
@@ -49,6 +53,8 @@ TURN_PER_WAYPOINT_DEG = 22.5
 #: Stagnation stop of a route-seeded search: iterations, relative improvement.
 STALL_ITER = 75
 STALL_TOL = 1e-5
+#: Share of ``max_iter`` that a route-seeded search runs before the polish.
+SEEDED_ITER_SHARE = 0.2
 
 
 @dataclass(frozen=True)
@@ -110,19 +116,26 @@ class PlannerConfig:
     seed_share : float
         Share of the population started from the corridors, in (0, 1] (default 0.5).
     polish : str
-        ``auto`` (default: ``powell`` with route seeding, ``off`` without), ``powell``
-        (a bounded scipy Powell search from the best candidate after the optimizer,
-        within ``polish_nfev`` evaluations, on the same cost) or ``off``.
+        ``auto`` (default: ``cmaes`` with route seeding, ``off`` without), ``cmaes`` (a
+        local CMA-ES from the best candidate after the optimizer, on the same cost, 16
+        candidates per cost call, within ``polish_nfev`` evaluations; it never returns a
+        worse point), ``powell`` (scipy's bounded Powell, one candidate per call) or ``off``.
     polish_nfev : int
-        Evaluation budget of the polish (counted in ``nfev``).
+        Evaluation budget of the polish (counted in ``nfev``; default 2000).
     stall_iter : int
         Stagnation stop of a route-seeded search (ignored with ``seeding='none'``, which
-        always runs ``max_iter``): from half the iteration budget on, the optimizer stops
+        always runs ``max_iter``): from half its iterations on, the optimizer stops
         once its best objective improved by no more than ``stall_tol`` (relative) over the
         last ``stall_iter`` iterations (default 75); the polish then finishes.  0 turns the
         stop off.
     stall_tol : float
         Relative improvement that counts as progress for ``stall_iter`` (>= 0).
+    seeded_iter_share : float
+        Share of ``max_iter`` that a route-seeded search runs (its schedule spans these
+        iterations), in (0, 1] (default 0.2: 100 of the paper's 500); the polish then
+        refines its best.  The corridors already supply the basins, and the local polish
+        gains more per evaluation than the pack's last iterations (see Notes).  Ignored
+        with ``seeding='none'``; repair rounds keep ``max_iter // 4``.
 
     Notes
     -----
@@ -165,9 +178,10 @@ class PlannerConfig:
     route_cells: int = DEFAULT_MAX_CELLS
     seed_share: float = 0.5
     polish: str = 'auto'
-    polish_nfev: int = 1000
+    polish_nfev: int = 2000
     stall_iter: int = STALL_ITER
     stall_tol: float = STALL_TOL
+    seeded_iter_share: float = SEEDED_ITER_SHARE
 
     def __post_init__(self):
         """Validate every field; raise ValueError naming the first bad one."""
@@ -188,6 +202,9 @@ class PlannerConfig:
         check_int('polish_nfev', self.polish_nfev, 1)
         check_int('stall_iter', self.stall_iter, 0)
         _check_number('stall_tol', self.stall_tol, minimum=0.0)
+        _check_number('seeded_iter_share', self.seeded_iter_share, minimum=0.0, strict=True)
+        if self.seeded_iter_share > 1.0:
+            raise ValueError(f'seeded_iter_share must be <= 1, got {self.seeded_iter_share}')
         _check_number('seed_share', self.seed_share, minimum=0.0, strict=True)
         if self.seed_share > 1.0:
             raise ValueError(f'seed_share must be <= 1, got {self.seed_share}')
@@ -532,6 +549,9 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
             if remaining <= 0:
                 break
         iters = config.max_iter if round_index == 0 else max(1, config.max_iter // 4)
+        if seeded and round_index == 0:
+            # the corridors supply the basins: a short refinement, then the polish
+            iters = max(1, math.ceil(config.seeded_iter_share * config.max_iter))
         seeds = x0 if round_index == 0 else (archive.x[:config.pop_size]
                                              if len(archive.x) else None)
         opt = make_optimizer(algorithm, encoding.bounds, pop_size=config.pop_size,
@@ -560,14 +580,16 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
                            history=np.array(history), **base)
         archive = round_archive
         candidates = archive.x
-        do_polish = config.polish == 'powell' or (config.polish == 'auto' and seeded)
-        if do_polish and len(archive.x):
+        method = 'cmaes' if config.polish == 'auto' else config.polish
+        if (config.polish != 'off' and (seeded or config.polish != 'auto')
+                and len(archive.x)):
             budget = config.polish_nfev
             if config.max_nfev is not None:
                 budget = min(budget, config.max_nfev - nfev)
             if budget > 0 and (config.time_budget_s is None
                                or time.perf_counter() - t0 < config.time_budget_s):
-                x_polished, f_polished, used = polish(cost, archive.x[0], budget)
+                x_polished, f_polished, used = polish(cost, archive.x[0], budget,
+                                                      method=method, rng=rng)
                 nfev += used
                 polish_nfev += used
                 if f_polished < archive.f[0]:
@@ -683,9 +705,16 @@ def _route_seeds(encoding, routes, x0, config, rng):
     return seeds[:config.pop_size]
 
 
-def polish(cost, x, max_nfev):
+def polish(cost, x, max_nfev, *, method='cmaes', rng=None):
     """
-    Polish a decision vector with a bounded Powell search (scipy) on the same cost.
+    Polish a decision vector on the same cost: a local CMA-ES in batches, or scipy's Powell.
+
+    Both work in unit-cube coordinates of the search box (one step size and one tolerance
+    for metres of any magnitude).  ``cmaes`` (the default) evaluates
+    :data:`POLISH_POPSIZE` candidates per call of the vectorized cost and returns the best
+    point it evaluated, so never a worse one than ``x``; ``powell`` (scipy's bounded Powell)
+    evaluates one row per call and may return a point worse than ``x`` (its bounded line
+    searches need not sample the current point), which the planner then ignores.
 
     Parameters
     ----------
@@ -694,27 +723,104 @@ def polish(cost, x, max_nfev):
     x : numpy.ndarray
         Start, shape ``(n_dim,)``.
     max_nfev : int
-        Evaluation budget.
+        Evaluation budget (>= 1), never exceeded.
+    method : str
+        ``cmaes`` or ``powell``.
+    rng : numpy.random.Generator, optional
+        Source of the CMA-ES samples (the planner passes its seeded generator).
 
     Returns
     -------
     tuple
         ``(x, f, nfev)``: the best vector found, its cost and the evaluations used.
 
+    Raises
+    ------
+    ValueError
+        On an unknown method or a budget below 1.
+
     """
+    check_int('max_nfev', max_nfev, 1)
     bounds = cost.encoding.bounds
     lower, width = bounds[:, 0], np.maximum(bounds[:, 1] - bounds[:, 0], 1e-12)
+    if method == 'cmaes':
+        u, f, used = _local_cmaes(lambda U: cost(lower + U * width), (x - lower) / width,
+                                  int(max_nfev), np.random.default_rng(rng))
+        return lower + u * width, f, used
+    if method != 'powell':
+        raise ValueError(f"method must be 'cmaes' or 'powell', got {method!r}")
+    from scipy.optimize import minimize
+
     count = [0]
 
     def scaled(u):
         count[0] += 1
         return float(cost((lower + u * width)[None])[0])
 
-    # unit-cube coordinates: one Powell tolerance for metres of any magnitude
     res = minimize(scaled, (x - lower) / width, method='Powell',
                    bounds=[(0.0, 1.0)] * len(x),
                    options={'maxfev': int(max_nfev), 'xtol': 1e-4, 'ftol': 1e-6})
     return lower + np.clip(res.x, 0.0, 1.0) * width, float(res.fun), count[0]
+
+
+def _local_cmaes(fun, u0, max_nfev, rng, sigma0=POLISH_SIGMA, popsize=POLISH_POPSIZE,
+                 xtol=POLISH_XTOL):
+    """
+    Minimise ``fun`` near ``u0`` in the unit cube with a (mu/mu_w, lambda)-CMA-ES.
+
+    Hansen, The CMA Evolution Strategy: A Tutorial (arXiv:1604.00772), with its default
+    parameters (Table 1) for ``popsize`` = lambda; samples are clipped to the cube (the
+    clipped points are evaluated and enter the update).  One call of ``fun`` per
+    generation: ``fun(U (k, n)) -> (k,)``.  Returns ``(u, f, nfev)`` of the best point
+    evaluated, ``u0`` included; stops when the budget is spent or the step is below ``xtol``.
+    """
+    n = len(u0)
+    f_best = float(fun(u0[None])[0])
+    u_best, used = u0.copy(), 1
+    lam = max(int(popsize), 4 + int(3 * math.log(n)))
+    mu = lam // 2
+    w = math.log(mu + 0.5) - np.log(np.arange(1, mu + 1))
+    w /= w.sum()                                                      # recombination weights
+    mueff = 1.0 / float(w @ w)
+    cc = (4 + mueff / n) / (n + 4 + 2 * mueff / n)
+    cs = (mueff + 2) / (n + mueff + 5)
+    c1 = 2 / ((n + 1.3) ** 2 + mueff)
+    cmu = min(1 - c1, 2 * (mueff - 2 + 1 / mueff) / ((n + 2) ** 2 + mueff))
+    damps = 1 + 2 * max(0.0, math.sqrt((mueff - 1) / (n + 1)) - 1) + cs
+    chi_n = math.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n))     # E||N(0, I)||
+    eigen_gap = max(1, int(0.5 / ((c1 + cmu) * n)))                   # lazy eigendecomposition
+    m, sigma = u0.astype(float).copy(), float(sigma0)
+    C, B, D = np.eye(n), np.eye(n), np.ones(n)
+    pc, ps = np.zeros(n), np.zeros(n)
+    decay, generation = 1.0, 0
+    while used < max_nfev and sigma * D.max() > xtol:
+        k = min(lam, max_nfev - used)
+        Z = rng.standard_normal((k, n))
+        U = np.clip(m + sigma * (Z @ (B * D).T), 0.0, 1.0)         # m + sigma B D z
+        F = np.asarray(fun(U), dtype=float)
+        used += k
+        order = np.argsort(F)
+        if F[order[0]] < f_best:
+            f_best, u_best = float(F[order[0]]), U[order[0]].copy()
+        if k < lam:                                                   # the budget's last batch
+            break
+        sel = order[:mu]
+        Y = (U[sel] - m) / sigma
+        y_w = w @ Y
+        m = m + sigma * y_w                                           # mean update
+        ps = (1 - cs) * ps + math.sqrt(cs * (2 - cs) * mueff) * (B @ (w @ Z[sel]))
+        decay *= (1 - cs) ** 2
+        norm_ps = math.sqrt(float(ps @ ps))
+        h_sigma = norm_ps / math.sqrt(1 - decay) < (1.4 + 2 / (n + 1)) * chi_n
+        pc = (1 - cc) * pc + (math.sqrt(cc * (2 - cc) * mueff) * y_w if h_sigma else 0.0)
+        C *= 1 - c1 - cmu + (0.0 if h_sigma else c1 * cc * (2 - cc))
+        C += c1 * np.outer(pc, pc) + cmu * (Y.T * w) @ Y            # rank-one and rank-mu
+        sigma *= math.exp(cs / damps * (norm_ps / chi_n - 1))         # step-size control
+        generation += 1
+        if generation % eigen_gap == 0:
+            eigenvalues, B = np.linalg.eigh(C)
+            D = np.sqrt(np.maximum(eigenvalues, 1e-20))
+    return u_best, f_best, used
 
 
 def _verification_stats(report, round_index):

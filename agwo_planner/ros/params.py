@@ -183,7 +183,8 @@ _SPECS = (
     _Spec('seed_share', _planner_default('seed_share'), 'Share of the population started '
           'from the corridors (the rest at random).', 0.0, 1.0),
     _Spec('polish', _planner_default('polish'), 'Local polish of the best candidate: auto '
-          '(powell with route seeding, off without), powell or off.',
+          '(cmaes with route seeding, off without), cmaes (a local CMA-ES, batched), powell '
+          '(scipy) or off.',
           constraints='one of ' + ', '.join(POLISHES)),
     _Spec('polish_nfev', _planner_default('polish_nfev'), 'Evaluation budget of the polish.',
           1, 10000000),
@@ -192,6 +193,8 @@ _SPECS = (
           10000000),
     _Spec('stall_tol', _planner_default('stall_tol'), 'Relative improvement of the best that '
           'counts as progress for stall_iter.', 0.0, 1.0),
+    _Spec('seeded_iter_share', _planner_default('seeded_iter_share'), 'Share of max_iter a '
+          'route-seeded search runs before the polish (1 = all of them).', 0.0, 1.0),
     _Spec('fuel_weight', _planner_default('fuel_weight'), 'delta_f of eq. 4.', 0.0, _BIG),
     _Spec('threat_weight', _planner_default('threat_weight'), 'delta_t of eq. 4.', 0.0, _BIG),
     _Spec('fuel_per_km', _planner_default('fuel_per_km'), 'c1 of eq. 5 (fuel per km).', 0.0,
