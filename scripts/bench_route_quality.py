@@ -14,8 +14,10 @@ seeds with the scenario's budget, limits and weights:
   preset, encoding, seeding and polish (the scenario's budget kept).
 
 Reported: median fitness / best known, verified count, the median whole-plan
-time of each and their ratio new/old (the two configurations alternate seed by
-seed, so that machine load affects both alike).  The best known value of the paper
+time of each (wall clock, and the thread's CPU time, less sensitive to the other
+processes of a shared machine) with their ratios new/old (the two configurations
+alternate seed by seed, so that machine load affects both alike), and the
+median time of the route stage.  The best known value of the paper
 scenario is 21.1475 (CMA-ES with restarts at 20x the budget and DE 30 x 10000
 agree); for other scenarios it is the best verified fitness among all runs here
 and ``--reference-runs`` long runs (scipy differential evolution, 30 x
@@ -45,7 +47,7 @@ from scipy.optimize import differential_evolution
 
 PAPER_BEST_KNOWN = 21.1475
 _PRODUCT = ('algorithm', 'preset', 'encoding', 'seeding', 'polish', 'polish_nfev', 'n_routes',
-            'seed_share', 'route_cells', 'stall_iter', 'stall_tol')
+            'seed_share', 'route_cells', 'stall_iter', 'stall_tol', 'seeded_iter_share')
 
 
 def _configs(scenario, new_options):
@@ -58,12 +60,15 @@ def _configs(scenario, new_options):
 def _runs(scenario, configs, runs):
     """Plan every seed with each config in turn (interleaved: machine load hits both)."""
     env = scenario.environment
-    keys = ('fitness', 'success', 'time_s', 'nfev', 'code', 'n_waypoints')
+    keys = ('fitness', 'success', 'time_s', 'cpu_s', 'route_s', 'nfev', 'code', 'n_waypoints')
     out = {label: {k: [] for k in keys} for label in configs}
     for seed in range(runs):
         for label, config in configs.items():
+            cpu = time.thread_time()
             result = plan(env, scenario.start, scenario.goal, config.replace(seed=seed))
             row = out[label]
+            row['cpu_s'].append(time.thread_time() - cpu)
+            row['route_s'].append(result.route.get('runtime_s', 0.0))
             row['fitness'].append(result.cost.get('total') if result.success else None)
             row['success'].append(bool(result.success))
             row['time_s'].append(result.runtime_s)
@@ -181,7 +186,8 @@ def main():
     parser.add_argument('--extras', action='store_true', help='also run the extra checks')
     args = parser.parse_args()
 
-    report = {'benchmark': 'route_quality', 'runs': args.runs, 'scenarios': {}}
+    report = {'benchmark': 'route_quality', 'runs': args.runs, 'scenarios': {},
+              'load_average_start': os.getloadavg()}
     for name in args.scenarios.split(','):
         path = name if name.endswith(('.yaml', '.yml')) else str(packaged_scenario_path(name))
         scenario = load_scenario(path)
@@ -206,10 +212,13 @@ def main():
             entry[label] = {'median_fitness': med, 'median_ratio': med / best,
                             'verified': sum(res['success']), 'runs': args.runs,
                             'median_time_s': float(np.median(res['time_s'])),
+                            'median_cpu_s': float(np.median(res['cpu_s'])),
+                            'median_route_s': float(np.median(res['route_s'])),
                             'median_nfev': float(np.median(res['nfev'])),
                             'n_waypoints': sorted(set(res['n_waypoints'])),
                             'codes': sorted(set(res['code'])), 'fitness': res['fitness']}
         entry['time_ratio_new_old'] = entry['new']['median_time_s'] / entry['old']['median_time_s']
+        entry['cpu_ratio_new_old'] = entry['new']['median_cpu_s'] / entry['old']['median_cpu_s']
         entry['median_per_seed_time_ratio'] = float(np.median(
             np.array(results['new']['time_s']) / np.array(results['old']['time_s'])))
         report['scenarios'][scenario.name] = entry
