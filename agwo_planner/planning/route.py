@@ -42,7 +42,7 @@ from agwo_planner.env.model import crash_probability
 from agwo_planner.planning.cost import CostWeights
 import numpy as np
 from scipy import ndimage
-from scipy.sparse import coo_matrix
+from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 OK = Code.OK
@@ -53,8 +53,8 @@ DEFAULT_MAX_CELLS = 40_000
 #: Largest accepted ``max_cells`` (one million cells, about 0.5 s per corridor).
 MAX_CELLS = 1_000_000
 
-# the 4 forward neighbour offsets (row, column) of an undirected 8-connected grid
-_OFFSETS = ((0, 1), (1, 0), (1, 1), (1, -1))
+# the 8 neighbour offsets (row, column) of a cell, in increasing order of the flat index
+_NEIGHBOURS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
 
 
 @dataclass(frozen=True)
@@ -249,42 +249,55 @@ def _cells(env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m, 
     return CoarseGrid(x0, y0, dx, dy, safe, blocked, altitude, threat)
 
 
-def _edges(cells, weights, straight_m):
-    """Return the undirected edge list ``(a, b, length_m, cost)`` of the free cells."""
+def _graph(cells, weights, straight_m):
+    """
+    Return the CSR graph of the free cells (both directions stored) and each entry's row.
+
+    Built row by row in CSR order: the 8 neighbours of a cell, in increasing index order,
+    are the offsets of :data:`_NEIGHBOURS`; an entry exists where both cells are free.
+    Edge cost of eqs. 4-9 on the straight leg between the cell centres (3-D length).
+    """
     rows, cols = cells.shape
-    index = np.arange(rows * cols).reshape(rows, cols)
+    n = rows * cols
     free = ~cells.blocked
-    a_all, b_all, length_all = [], [], []
-    for di, dj in _OFFSETS:
-        r0, r1 = 0, rows - di
-        c0, c1 = max(0, -dj), cols - max(0, dj)
-        a = (slice(r0, r1), slice(c0, c1))
-        b = (slice(r0 + di, r1 + di), slice(c0 + dj, c1 + dj))
+    alt = cells.altitude
+    p = cells.threat
+    k = len(_NEIGHBOURS)
+    valid = np.zeros((rows, cols, k), dtype=bool)
+    cost = np.zeros((rows, cols, k))
+    for e, (di, dj) in enumerate(_NEIGHBOURS[k // 2:]):
+        # cells a = (r, c) and their forward neighbours b = (r + di, c + dj) in the grid; the
+        # reverse entry b -> a (offset -di, -dj: index k // 2 - 1 - e) has the same cost
+        a = (slice(0, rows - di), slice(max(0, -dj), cols - max(0, dj)))
+        b = (slice(di, rows), slice(max(0, dj), cols + min(0, dj)))
         ok = free[a] & free[b]
         horizontal = math.hypot(di * cells.dy, dj * cells.dx)
-        dz = cells.altitude[b] - cells.altitude[a]
-        a_all.append(index[a][ok])
-        b_all.append(index[b][ok])
-        length_all.append(np.sqrt(horizontal ** 2 + dz[ok] ** 2))
-    a = np.concatenate(a_all)
-    b = np.concatenate(b_all)
-    length = np.concatenate(length_all)
-    p = cells.threat.reshape(-1)
-    cost = (weights.fuel * weights.fuel_per_km * length / 1000.0                   # eq. 5
-            + weights.threat * 0.5 * (p[a] + p[b]) * length / straight_m)          # eqs. 7-9
-    return a, b, length, cost
-
-
-def _graph(n, a, b, cost):
-    """Return the CSR graph (both directions stored) and the row of each stored edge."""
-    graph = coo_matrix((np.concatenate([cost, cost]) + 1e-9,
-                        (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(n, n)).tocsr()
-    return graph, np.repeat(np.arange(n), np.diff(graph.indptr))
+        dz = alt[b] - alt[a]
+        length = np.sqrt(horizontal ** 2 + dz ** 2)
+        edge = (weights.fuel * weights.fuel_per_km * length / 1000.0               # eq. 5
+                + weights.threat * 0.5 * (p[a] + p[b]) * length / straight_m)      # eqs. 7-9
+        valid[a + (k // 2 + e,)] = valid[b + (k // 2 - 1 - e,)] = ok
+        cost[a + (k // 2 + e,)] = cost[b + (k // 2 - 1 - e,)] = edge
+    valid = valid.reshape(n, k)
+    offsets = np.array([di * cols + dj for di, dj in _NEIGHBOURS])
+    indices = (np.arange(n)[:, None] + offsets)[valid]
+    counts = valid.sum(1)
+    indptr = np.concatenate([[0], np.cumsum(counts)])
+    graph = csr_matrix((cost.reshape(n, k)[valid] + 1e-9, indices, indptr), shape=(n, n))
+    return graph, np.repeat(np.arange(n), counts)
 
 
 def _search(graph, source):
     # both directions are stored, so the directed search needs no conversion
     return dijkstra(graph, directed=True, indices=source, return_predecessors=True)
+
+
+def _components(cells, start, goal):
+    """Return the start and goal cells (flat) and the 8-connected labels of the free cells."""
+    labels, _ = ndimage.label(~cells.blocked, structure=np.ones((3, 3), dtype=bool))
+    return (np.ravel_multi_index(cells.cell_of(start[0], start[1]), cells.shape),
+            np.ravel_multi_index(cells.cell_of(goal[0], goal[1]), cells.shape),
+            labels.reshape(-1))
 
 
 def _trace(pred, target):
@@ -359,30 +372,27 @@ def find_routes(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_
 
     f, terrain_max = _terrain_max(env.terrain, int(max_cells))
     args = (env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m)
-    cells = _cells(*args, 0.0, with_threat=False)      # for the connectivity check
-    rows, cols = cells.shape
+    rows, cols = terrain_max.shape
     n = rows * cols
-    src = np.ravel_multi_index(cells.cell_of(start[0], start[1]), cells.shape)
-    dst = np.ravel_multi_index(cells.cell_of(goal[0], goal[1]), cells.shape)
-    meta = {'cell_m': (cells.dx, cells.dy), 'shape': (rows, cols)}
-    # connected components first (milliseconds): is the goal reachable at all?
-    labels, _ = ndimage.label(~cells.blocked, structure=np.ones((3, 3), dtype=bool))
-    labels = labels.reshape(-1)
-    if labels[src] != labels[dst]:
-        return _no_route(cells, labels == labels[src], goal, top_m, env, t0, meta)
+    dx, dy = f * env.terrain.dx, f * env.terrain.dy
+    meta = {'cell_m': (dx, dy), 'shape': (rows, cols)}
     # routes keep buffer_m from obstacles where such a route exists
-    buffer_m = max(cells.dx, cells.dy) if buffer_m is None else _check('buffer_m', buffer_m, 0.0)
-    buffered = None
+    buffer_m = max(dx, dy) if buffer_m is None else _check('buffer_m', buffer_m, 0.0)
+    cells = None
     if buffer_m > 0.0:
+        # connected with the buffer means connected without it (its cells block a superset)
         buffered = _cells(*args, buffer_m)
-        labels, _ = ndimage.label(~buffered.blocked, structure=np.ones((3, 3), dtype=bool))
-        labels = labels.reshape(-1)
+        src, dst, labels = _components(buffered, start, goal)
         if labels[src] == labels[dst]:
             cells = buffered
-    if cells is not buffered:
+    if cells is None:
+        # connected components (milliseconds): is the goal reachable at all?
+        plain = _cells(*args, 0.0, with_threat=False)
+        src, dst, labels = _components(plain, start, goal)
+        if labels[src] != labels[dst]:
+            return _no_route(plain, labels == labels[src], goal, top_m, env, t0, meta)
         cells = _cells(*args, 0.0)
-    a, b, length, cost = _edges(cells, weights, straight)
-    graph, edge_rows = _graph(n, a, b, cost)
+    graph, edge_rows = _graph(cells, weights, straight)
     base_weights = graph.data.copy()
     _, pred = _search(graph, src)
 
@@ -442,9 +452,10 @@ def _pull(route, cells, clear, weights, straight_m):
     threat = cells.threat
 
     def cell_values(points):
-        i = np.clip(np.floor((points[..., 0] - cells.x0) / cells.dx + 0.5), 0, cols - 1)
-        j = np.clip(np.floor((points[..., 1] - cells.y0) / cells.dy + 0.5), 0, rows - 1)
-        i, j = i.astype(np.intp), j.astype(np.intp)
+        i = np.floor((points[..., 0] - cells.x0) / cells.dx + 0.5).astype(np.intp)
+        j = np.floor((points[..., 1] - cells.y0) / cells.dy + 0.5).astype(np.intp)
+        np.clip(i, 0, cols - 1, out=i)
+        np.clip(j, 0, rows - 1, out=j)
         return clear[j, i], threat[j, i]
 
     step = 0.5 * min(cells.dx, cells.dy)
@@ -456,18 +467,21 @@ def _pull(route, cells, clear, weights, straight_m):
     keep = [0]
     while keep[-1] < n - 1:
         i = keep[-1]
-        cand = np.unique(np.concatenate([[i + 1], corners[corners > i]]))
+        cand = corners[corners > i]                        # sorted, ends with n - 1
+        if cand[0] != i + 1:
+            cand = np.concatenate([[i + 1], cand])
         later = route[cand]
-        span = float(np.linalg.norm(later[:, :2] - route[i, :2], axis=1).max())
+        d = later - route[i]
+        span = math.sqrt(float((d[:, 0] ** 2 + d[:, 1] ** 2).max()))
         t = np.linspace(0.0, 1.0, max(2, int(math.ceil(span / step)) + 1))
         legs = route[i] + t[None, :, None] * (later[:, None, :] - route[i])   # (j, K, 3)
         floor, p = cell_values(legs)
         # every leg is sampled at the same parameters (at least every half cell); its end
         # cells are free by construction (start and goal cells may sit below the floor)
         ok = np.all(legs[:, 1:-1, 2] >= floor[:, 1:-1], axis=1)
-        leg_3d = np.linalg.norm(later - route[i], axis=1)
+        leg_3d = np.sqrt((d * d).sum(1))
         cost = (weights.fuel * weights.fuel_per_km * leg_3d / 1000.0
-                + weights.threat * p.mean(1) * leg_3d / straight_m)
+                + weights.threat * (p.sum(1) / p.shape[1]) * leg_3d / straight_m)
         ok &= cost <= cum[cand] - cum[i] + 1e-9
         ok[0] = True                                       # the next cell is always allowed
         keep.append(int(cand[np.nonzero(ok)[0].max()]))
@@ -475,7 +489,7 @@ def _pull(route, cells, clear, weights, straight_m):
 
 
 def _chain_cost(cells, chain, weights, straight_m):
-    """Return the graph cost of a chain of cells (the edge costs of :func:`_edges`)."""
+    """Return the graph cost of a chain of cells (the edge costs of :func:`_graph`)."""
     rows, cols = np.unravel_index(chain, cells.shape)
     xy = np.column_stack([cols * cells.dx, rows * cells.dy])
     z = cells.altitude.reshape(-1)[chain]
