@@ -197,11 +197,22 @@ def _terrain_max(grid, max_cells):
     ny, nx = grid.shape
     f = max(1, int(math.ceil(math.sqrt((nx - 1) * (ny - 1) / max_cells))))
     rows, cols = -(-(ny - 1) // f), -(-(nx - 1) // f)
-    # cell (J, I) covers nodes [J f, J f + f] x [I f, I f + f] (shared edges, corners included)
-    padded = np.pad(grid.heights, ((0, rows * f + 1 - ny), (0, cols * f + 1 - nx)), mode='edge')
-    # the f + 1 nodes of each cell as f + 1 strided views (elementwise maxima: fast and exact)
-    along_x = np.maximum.reduce([padded[:, k:k + cols * f:f] for k in range(f + 1)])
-    return f, np.maximum.reduce([along_x[k:k + rows * f:f] for k in range(f + 1)])
+    # cell (J, I) covers nodes [J f, J f + f] x [I f, I f + f] (shared edges, corners
+    # included), clamped to the map; the f + 1 nodes of each cell as f + 1 strided views
+    # (elementwise maxima: fast and exact; a view that runs off the map is shorter, and the
+    # last node it misses is in another view)
+    h = grid.heights
+    along_x = h[:, 0:cols * f:f].copy()
+    for k in range(1, f + 1):
+        view = h[:, k::f][:, :cols]
+        part = along_x[:, :view.shape[1]]
+        np.maximum(part, view, out=part)
+    out = along_x[0:rows * f:f].copy()
+    for k in range(1, f + 1):
+        view = along_x[k::f][:rows]
+        part = out[:view.shape[0]]
+        np.maximum(part, view, out=part)
+    return f, out
 
 
 def _cells(env, f, terrain_max, start, goal, top_m, d_t_min, d_t_max, margin_m, buffer_m,
