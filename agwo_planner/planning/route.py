@@ -292,7 +292,7 @@ def _graph(cells, weights, straight_m):
     valid = valid.reshape(n, k)
     offsets = np.array([di * cols + dj for di, dj in _NEIGHBOURS])
     indices = (np.arange(n)[:, None] + offsets)[valid]
-    counts = valid.sum(1)
+    counts = np.count_nonzero(valid, axis=1)
     indptr = np.concatenate([[0], np.cumsum(counts)])
     graph = csr_matrix((cost.reshape(n, k)[valid] + 1e-9, indices, indptr), shape=(n, n))
     return graph, np.repeat(np.arange(n), counts)
