@@ -251,11 +251,11 @@ def test_batched_polish_calls_the_cost_once_per_generation():
         return planner_module._local_cmaes(fun, np.full(8, 0.5), budget,
                                            np.random.default_rng(0))
 
-    u, f, used = run(1 + 16 * 50 + 5)
+    lam = planner_module.POLISH_POPSIZE
+    u, f, used = run(1 + lam * 30 + 5)
     # one start row, then whole generations of POLISH_POPSIZE; the last one cut to the budget
-    assert planner_module.POLISH_POPSIZE == 16
-    assert rows[0] == 1 and set(rows[1:-1]) == {16} and rows[-1] == 5
-    assert sum(rows) == used == 806
+    assert rows[0] == 1 and set(rows[1:-1]) == {lam} and rows[-1] == 5 and len(rows) == 32
+    assert sum(rows) == used == 1 + lam * 30 + 5
     # an ill-conditioned ellipsoid (axis ratio 32) from 0.2 away with a step of 0.01 of the
     # box: the step and the shape adapt, and it stops once the step is below POLISH_XTOL
     u, f, used = run(10_000)

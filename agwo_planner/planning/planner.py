@@ -43,7 +43,7 @@ POLISHES = ('auto', 'cmaes', 'powell', 'off')
 #: Local CMA-ES polish: initial step (share of the search box), candidates per cost call,
 #: and the step (share of the box) below which it stops.
 POLISH_SIGMA = 0.01
-POLISH_POPSIZE = 16
+POLISH_POPSIZE = 24
 POLISH_XTOL = 1e-6
 #: Fewest and most waypoints the route's shape may ask for (``n_waypoints=None``).
 MIN_ROUTE_WAYPOINTS = 4
@@ -117,7 +117,7 @@ class PlannerConfig:
         Share of the population started from the corridors, in (0, 1] (default 0.5).
     polish : str
         ``auto`` (default: ``cmaes`` with route seeding, ``off`` without), ``cmaes`` (a
-        local CMA-ES from the best candidate after the optimizer, on the same cost, 16
+        local CMA-ES from the best candidate after the optimizer, on the same cost, 24
         candidates per cost call, within ``polish_nfev`` evaluations; it never returns a
         worse point), ``powell`` (scipy's bounded Powell, one candidate per call) or ``off``.
     polish_nfev : int
