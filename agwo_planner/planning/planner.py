@@ -769,10 +769,16 @@ def _local_cmaes(fun, u0, max_nfev, rng, sigma0=POLISH_SIGMA, popsize=POLISH_POP
     Minimise ``fun`` near ``u0`` in the unit cube with a (mu/mu_w, lambda)-CMA-ES.
 
     Hansen, The CMA Evolution Strategy: A Tutorial (arXiv:1604.00772), with its default
-    parameters (Table 1) for ``popsize`` = lambda; samples are clipped to the cube (the
-    clipped points are evaluated and enter the update).  One call of ``fun`` per
-    generation: ``fun(U (k, n)) -> (k,)``.  Returns ``(u, f, nfev)`` of the best point
-    evaluated, ``u0`` included; stops when the budget is spent or the step is below ``xtol``.
+    parameters (Table 1) for ``popsize`` = lambda.  Samples are drawn as ``m + sigma A z``
+    with ``A`` the Cholesky factor of ``C`` (the same distribution as ``B D z``), and the
+    step-size path accumulates ``z`` (``A^-1 y``) in place of ``C^-1/2 y``, as Cholesky
+    variants of the method do: a Cholesky factorisation costs microseconds where an
+    eigendecomposition of 24 or more dimensions can take milliseconds in a multi-threaded
+    BLAS on a busy machine.  Samples are clipped to the cube (the clipped points are
+    evaluated and enter the update).  One call of ``fun`` per generation:
+    ``fun(U (k, n)) -> (k,)``.  Returns ``(u, f, nfev)`` of the best point evaluated,
+    ``u0`` included; stops when the budget is spent or every coordinate's step is below
+    ``xtol``.
     """
     n = len(u0)
     f_best = float(fun(u0[None])[0])
@@ -788,15 +794,14 @@ def _local_cmaes(fun, u0, max_nfev, rng, sigma0=POLISH_SIGMA, popsize=POLISH_POP
     cmu = min(1 - c1, 2 * (mueff - 2 + 1 / mueff) / ((n + 2) ** 2 + mueff))
     damps = 1 + 2 * max(0.0, math.sqrt((mueff - 1) / (n + 1)) - 1) + cs
     chi_n = math.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n))     # E||N(0, I)||
-    eigen_gap = max(1, int(0.5 / ((c1 + cmu) * n)))                   # lazy eigendecomposition
     m, sigma = u0.astype(float).copy(), float(sigma0)
-    C, B, D = np.eye(n), np.eye(n), np.ones(n)
+    C, A = np.eye(n), np.eye(n)
     pc, ps = np.zeros(n), np.zeros(n)
-    decay, generation = 1.0, 0
-    while used < max_nfev and sigma * D.max() > xtol:
+    decay = 1.0
+    while used < max_nfev and sigma * math.sqrt(float(C.diagonal().max())) > xtol:
         k = min(lam, max_nfev - used)
         Z = rng.standard_normal((k, n))
-        U = np.clip(m + sigma * (Z @ (B * D).T), 0.0, 1.0)         # m + sigma B D z
+        U = np.clip(m + sigma * (Z @ A.T), 0.0, 1.0)                 # m + sigma A z
         F = np.asarray(fun(U), dtype=float)
         used += k
         order = np.argsort(F)
@@ -808,7 +813,7 @@ def _local_cmaes(fun, u0, max_nfev, rng, sigma0=POLISH_SIGMA, popsize=POLISH_POP
         Y = (U[sel] - m) / sigma
         y_w = w @ Y
         m = m + sigma * y_w                                           # mean update
-        ps = (1 - cs) * ps + math.sqrt(cs * (2 - cs) * mueff) * (B @ (w @ Z[sel]))
+        ps = (1 - cs) * ps + math.sqrt(cs * (2 - cs) * mueff) * (w @ Z[sel])
         decay *= (1 - cs) ** 2
         norm_ps = math.sqrt(float(ps @ ps))
         h_sigma = norm_ps / math.sqrt(1 - decay) < (1.4 + 2 / (n + 1)) * chi_n
@@ -816,10 +821,10 @@ def _local_cmaes(fun, u0, max_nfev, rng, sigma0=POLISH_SIGMA, popsize=POLISH_POP
         C *= 1 - c1 - cmu + (0.0 if h_sigma else c1 * cc * (2 - cc))
         C += c1 * np.outer(pc, pc) + cmu * (Y.T * w) @ Y            # rank-one and rank-mu
         sigma *= math.exp(cs / damps * (norm_ps / chi_n - 1))         # step-size control
-        generation += 1
-        if generation % eigen_gap == 0:
-            eigenvalues, B = np.linalg.eigh(C)
-            D = np.sqrt(np.maximum(eigenvalues, 1e-20))
+        try:
+            A = np.linalg.cholesky(C)
+        except np.linalg.LinAlgError:                                 # rounding: keep the last
+            pass
     return u_best, f_best, used
 
 
