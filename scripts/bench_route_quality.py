@@ -24,6 +24,11 @@ and ``--reference-runs`` long runs (scipy differential evolution, 30 x
 ``--reference-iter``, on the free3d encoding seeded with the route corridors,
 verified), stated in the output.
 
+``--maps N``: also the solvable maps of the map suite (``agwo_planner.bench.maps``,
+map seed 0), N seeds each, old and new configuration alternately (the maps'
+own distances and margins, 30 x 500): verified runs, median fitness / best known
+(``best_known.json``) and median plan time per map, and the totals.
+
 Extra checks (``--extras``): a 32-waypoint plan of the paper scenario, a
 200 x 200 occupancy map at 0.5 m with a 5 m wall in front of the goal (path
 length against the grid route's), and an enclosed goal (time of the NO_ROUTE
@@ -168,12 +173,53 @@ def _extras(runs):
     return out
 
 
+def _maps(runs, new_options):
+    """Old and new configuration on every solvable map of the suite, alternately."""
+    from agwo_planner.bench.maps import get_map, load_best_known, map_names
+
+    known = load_best_known()['maps']
+    defaults = PlannerConfig()
+    out, totals = {}, {'old': [0, 0], 'new': [0, 0]}
+    for name in map_names('maps'):
+        m = get_map(name, 0)
+        if not m.solvable:
+            continue
+        old = m.config(pop_size=30, max_iter=500, seeding='none', algorithm='agwo3',
+                       encoding='stations')
+        new = m.config(pop_size=30, max_iter=500,
+                       **{k: getattr(defaults, k) for k in _PRODUCT}).replace(**new_options)
+        configs = {'old': old, 'new': new}
+        for config in configs.values():
+            plan(m.env, m.start, m.goal, config.replace(max_iter=2, seed=0))     # warm-up
+        rows = {label: {'fitness': [], 'time_s': []} for label in configs}
+        for seed in range(runs):
+            for label, config in configs.items():
+                result = plan(m.env, m.start, m.goal, config.replace(seed=seed))
+                rows[label]['fitness'].append(result.cost.get('total') if result.success
+                                              else None)
+                rows[label]['time_s'].append(result.runtime_s)
+        best = (known.get(name) or {}).get('fitness')
+        out[name] = {}
+        for label, row in rows.items():
+            verified = sum(v is not None for v in row['fitness'])
+            totals[label][0] += verified
+            totals[label][1] += runs
+            med = _median(row['fitness'])
+            out[name][label] = {'verified': verified, 'runs': runs, 'median_fitness': med,
+                                'median_over_best_known': None if best is None
+                                or not np.isfinite(med) else med / best,
+                                'median_time_s': float(np.median(row['time_s']))}
+    return {'best_known': 'agwo_planner/data/best_known.json', 'maps': out,
+            'verified': {k: f'{v[0]}/{v[1]}' for k, v in totals.items()}}
+
+
 def main():
     """Run the benchmark and print its JSON report."""
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--scenarios', default='paper,christmas',
-                        help='comma-separated packaged scenario names or YAML paths '
+                        help='comma-separated packaged scenario names or YAML paths, or '
+                             "'' for none "
                              '(default: %(default)s)')
     parser.add_argument('--runs', type=int, default=20, help='seeds (default: %(default)s)')
     parser.add_argument('--new-options', default='{}',
@@ -184,11 +230,14 @@ def main():
     parser.add_argument('--reference-iter', type=int, default=3000,
                         help='DE generations of a reference run (default: %(default)s)')
     parser.add_argument('--extras', action='store_true', help='also run the extra checks')
+    parser.add_argument('--maps', type=int, default=0, metavar='N',
+                        help='also the solvable maps of the map suite, N seeds each '
+                             '(default: %(default)s, none)')
     args = parser.parse_args()
 
     report = {'benchmark': 'route_quality', 'runs': args.runs, 'scenarios': {},
               'load_average_start': os.getloadavg()}
-    for name in args.scenarios.split(','):
+    for name in filter(None, args.scenarios.split(',')):
         path = name if name.endswith(('.yaml', '.yml')) else str(packaged_scenario_path(name))
         scenario = load_scenario(path)
         old, new = _configs(scenario, json.loads(args.new_options))
@@ -224,6 +273,8 @@ def main():
         report['scenarios'][scenario.name] = entry
     if args.extras:
         report['extras'] = _extras(min(args.runs, 7))
+    if args.maps > 0:
+        report['map_suite'] = _maps(args.maps, json.loads(args.new_options))
     report['load_average'] = os.getloadavg()
     print(json.dumps(report, indent=1))
 

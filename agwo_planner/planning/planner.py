@@ -141,12 +141,16 @@ class PlannerConfig:
     -----
     Product default, chosen from ``scripts/bench_route_quality.py`` (20 seeds, paper
     budget): route seeding, ``agwo2r`` (corrected), the ``auto`` encoding, a route-shaped
-    waypoint count, the stall stop (``stall_iter`` 75 from half the budget) and the Powell
-    polish.  Paper scenario median 21.1780 = 1.0014 x the best known 21.1475 (agwo3
-    unseeded: 1.0344; agwo3 seeded and polished, before the stall stop: 1.0030);
-    Christmas 1.0007 (unseeded agwo3: 1.1413).  ``agwo3`` and the
+    waypoint count, ``seeded_iter_share`` 0.2 of the iterations, then the ``cmaes`` polish
+    (2000 evaluations).  Paper scenario median 21.1581 = 1.0005 x the best known 21.1475
+    (seeds 100-119: 1.0005; agwo3 unseeded: 1.0344; the earlier default, the whole budget
+    with the stall stop and a Powell polish: 1.0014), Christmas 1.0012 x 5.2885 (seeds
+    100-119: 1.0010; unseeded agwo3: 1.1413); whole plan on the paper scenario about 0.6 x
+    the time of the unseeded agwo3 (Christmas about 1.2-1.3: the route stage on its
+    176 x 209 coarse cells takes most of the old plan's time).  ``agwo3`` and the
     ``paper`` presets stay selectable and unchanged; ``seeding='none'`` reproduces the
-    planner before the route stage.
+    planner before the route stage, and ``seeded_iter_share=1.0, polish='powell',
+    polish_nfev=1000`` the earlier route-seeded default.
 
     """
 
