@@ -14,13 +14,20 @@ seeds with the scenario's budget, limits and weights:
   preset, encoding, seeding and polish (the scenario's budget kept).
 
 Reported: median fitness / best known, verified count, the median whole-plan
-time of each and their ratio new/old (the two configurations alternate seed by
-seed, so that machine load affects both alike).  The best known value of the paper
+time of each (wall clock, and the thread's CPU time, less sensitive to the other
+processes of a shared machine) with their ratios new/old (the two configurations
+alternate seed by seed, so that machine load affects both alike), and the
+median time of the route stage.  The best known value of the paper
 scenario is 21.1475 (CMA-ES with restarts at 20x the budget and DE 30 x 10000
 agree); for other scenarios it is the best verified fitness among all runs here
 and ``--reference-runs`` long runs (scipy differential evolution, 30 x
 ``--reference-iter``, on the free3d encoding seeded with the route corridors,
 verified), stated in the output.
+
+``--maps N``: also the solvable maps of the map suite (``agwo_planner.bench.maps``,
+map seed 0), N seeds each, old and new configuration alternately (the maps'
+own distances and margins, 30 x 500): verified runs, median fitness / best known
+(``best_known.json``) and median plan time per map, and the totals.
 
 Extra checks (``--extras``): a 32-waypoint plan of the paper scenario, a
 200 x 200 occupancy map at 0.5 m with a 5 m wall in front of the goal (path
@@ -45,7 +52,7 @@ from scipy.optimize import differential_evolution
 
 PAPER_BEST_KNOWN = 21.1475
 _PRODUCT = ('algorithm', 'preset', 'encoding', 'seeding', 'polish', 'polish_nfev', 'n_routes',
-            'seed_share', 'route_cells', 'stall_iter', 'stall_tol')
+            'seed_share', 'route_cells', 'stall_iter', 'stall_tol', 'seeded_iter_share')
 
 
 def _configs(scenario, new_options):
@@ -58,12 +65,15 @@ def _configs(scenario, new_options):
 def _runs(scenario, configs, runs):
     """Plan every seed with each config in turn (interleaved: machine load hits both)."""
     env = scenario.environment
-    keys = ('fitness', 'success', 'time_s', 'nfev', 'code', 'n_waypoints')
+    keys = ('fitness', 'success', 'time_s', 'cpu_s', 'route_s', 'nfev', 'code', 'n_waypoints')
     out = {label: {k: [] for k in keys} for label in configs}
     for seed in range(runs):
         for label, config in configs.items():
+            cpu = time.thread_time()
             result = plan(env, scenario.start, scenario.goal, config.replace(seed=seed))
             row = out[label]
+            row['cpu_s'].append(time.thread_time() - cpu)
+            row['route_s'].append(result.route.get('runtime_s', 0.0))
             row['fitness'].append(result.cost.get('total') if result.success else None)
             row['success'].append(bool(result.success))
             row['time_s'].append(result.runtime_s)
@@ -163,12 +173,53 @@ def _extras(runs):
     return out
 
 
+def _maps(runs, new_options):
+    """Old and new configuration on every solvable map of the suite, alternately."""
+    from agwo_planner.bench.maps import get_map, load_best_known, map_names
+
+    known = load_best_known()['maps']
+    defaults = PlannerConfig()
+    out, totals = {}, {'old': [0, 0], 'new': [0, 0]}
+    for name in map_names('maps'):
+        m = get_map(name, 0)
+        if not m.solvable:
+            continue
+        old = m.config(pop_size=30, max_iter=500, seeding='none', algorithm='agwo3',
+                       encoding='stations')
+        new = m.config(pop_size=30, max_iter=500,
+                       **{k: getattr(defaults, k) for k in _PRODUCT}).replace(**new_options)
+        configs = {'old': old, 'new': new}
+        for config in configs.values():
+            plan(m.env, m.start, m.goal, config.replace(max_iter=2, seed=0))     # warm-up
+        rows = {label: {'fitness': [], 'time_s': []} for label in configs}
+        for seed in range(runs):
+            for label, config in configs.items():
+                result = plan(m.env, m.start, m.goal, config.replace(seed=seed))
+                rows[label]['fitness'].append(result.cost.get('total') if result.success
+                                              else None)
+                rows[label]['time_s'].append(result.runtime_s)
+        best = (known.get(name) or {}).get('fitness')
+        out[name] = {}
+        for label, row in rows.items():
+            verified = sum(v is not None for v in row['fitness'])
+            totals[label][0] += verified
+            totals[label][1] += runs
+            med = _median(row['fitness'])
+            out[name][label] = {'verified': verified, 'runs': runs, 'median_fitness': med,
+                                'median_over_best_known': None if best is None
+                                or not np.isfinite(med) else med / best,
+                                'median_time_s': float(np.median(row['time_s']))}
+    return {'best_known': 'agwo_planner/data/best_known.json', 'maps': out,
+            'verified': {k: f'{v[0]}/{v[1]}' for k, v in totals.items()}}
+
+
 def main():
     """Run the benchmark and print its JSON report."""
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--scenarios', default='paper,christmas',
-                        help='comma-separated packaged scenario names or YAML paths '
+                        help='comma-separated packaged scenario names or YAML paths, or '
+                             "'' for none "
                              '(default: %(default)s)')
     parser.add_argument('--runs', type=int, default=20, help='seeds (default: %(default)s)')
     parser.add_argument('--new-options', default='{}',
@@ -179,10 +230,14 @@ def main():
     parser.add_argument('--reference-iter', type=int, default=3000,
                         help='DE generations of a reference run (default: %(default)s)')
     parser.add_argument('--extras', action='store_true', help='also run the extra checks')
+    parser.add_argument('--maps', type=int, default=0, metavar='N',
+                        help='also the solvable maps of the map suite, N seeds each '
+                             '(default: %(default)s, none)')
     args = parser.parse_args()
 
-    report = {'benchmark': 'route_quality', 'runs': args.runs, 'scenarios': {}}
-    for name in args.scenarios.split(','):
+    report = {'benchmark': 'route_quality', 'runs': args.runs, 'scenarios': {},
+              'load_average_start': os.getloadavg()}
+    for name in filter(None, args.scenarios.split(',')):
         path = name if name.endswith(('.yaml', '.yml')) else str(packaged_scenario_path(name))
         scenario = load_scenario(path)
         old, new = _configs(scenario, json.loads(args.new_options))
@@ -206,15 +261,20 @@ def main():
             entry[label] = {'median_fitness': med, 'median_ratio': med / best,
                             'verified': sum(res['success']), 'runs': args.runs,
                             'median_time_s': float(np.median(res['time_s'])),
+                            'median_cpu_s': float(np.median(res['cpu_s'])),
+                            'median_route_s': float(np.median(res['route_s'])),
                             'median_nfev': float(np.median(res['nfev'])),
                             'n_waypoints': sorted(set(res['n_waypoints'])),
                             'codes': sorted(set(res['code'])), 'fitness': res['fitness']}
         entry['time_ratio_new_old'] = entry['new']['median_time_s'] / entry['old']['median_time_s']
+        entry['cpu_ratio_new_old'] = entry['new']['median_cpu_s'] / entry['old']['median_cpu_s']
         entry['median_per_seed_time_ratio'] = float(np.median(
             np.array(results['new']['time_s']) / np.array(results['old']['time_s'])))
         report['scenarios'][scenario.name] = entry
     if args.extras:
         report['extras'] = _extras(min(args.runs, 7))
+    if args.maps > 0:
+        report['map_suite'] = _maps(args.maps, json.loads(args.new_options))
     report['load_average'] = os.getloadavg()
     print(json.dumps(report, indent=1))
 
