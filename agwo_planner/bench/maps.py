@@ -37,7 +37,7 @@ from typing import Optional
 from agwo_planner.env.model import Environment, GaussianPeak
 from agwo_planner.env.occupancy import occupancy_environment, UNKNOWN
 from agwo_planner.env.synthetic import synthetic_dem
-from agwo_planner.planning.cost import dilated_terrain, FUEL, guard_radius, PathCost, THREAT
+from agwo_planner.planning.cost import dilated_terrain, FUEL, PathCost, route_buffer, THREAT
 from agwo_planner.planning.encoding import sample_spline
 from agwo_planner.planning.planner import PlannerConfig
 from agwo_planner.planning.route import find_routes
@@ -635,8 +635,8 @@ def grid_route(bench_map, n_routes=1):
                        top_m=plan_top(bench_map, c), d_t_min=c.d_t_min, d_t_max=c.d_t_max,
                        margin_m=c.search_margin_m, weights=c.weights, n_routes=n_routes,
                        max_cells=c.route_cells,
-                       buffer_m=guard_radius(bench_map.start, bench_map.goal,
-                                             c.search_samples))
+                       buffer_m=route_buffer(bench_map.env.terrain, bench_map.start,
+                                             bench_map.goal, c.search_samples))
 
 
 def knot_encoding(bench_map, n_waypoints):

@@ -102,12 +102,13 @@ def dilated_cache_bytes():
         return sum(entry[1].heights.nbytes for entry in _DILATED_CACHE.values())
 
 
-def guard_radius(start, goal, n_samples):
+def guard_radius(start, goal, n_samples, length_m=None):
     """
     Return the horizontal radius within which the search measures the highest terrain.
 
     Between two samples the path stays within half a sample spacing of one of them; the
-    spacing is taken as 1.5 times the straight start-goal distance over the sample count.
+    spacing is taken as 1.5 times the path length over the sample count, the path length
+    being the straight start-goal distance, or ``length_m`` when that is longer.
 
     Parameters
     ----------
@@ -115,6 +116,8 @@ def guard_radius(start, goal, n_samples):
         End points ``(x, y, z)``.
     n_samples : int
         Samples per path during the search.
+    length_m : float, optional
+        Expected length of the path (e.g. the route stage's corridor) in metres.
 
     Returns
     -------
@@ -124,14 +127,166 @@ def guard_radius(start, goal, n_samples):
     """
     straight = float(np.linalg.norm(np.asarray(goal, dtype=float)[:2]
                                     - np.asarray(start, dtype=float)[:2]))
+    if length_m is not None:
+        straight = max(straight, float(length_m))
     return 0.5 * 1.5 * straight / max(int(n_samples) - 1, 1)
+
+
+#: Fewest whole cells of guard radius a search with ``cover`` keeps (else none, see below).
+MIN_GUARD_CELLS = 2
+
+
+def covered_radius(grid, radius):
+    """
+    Return the guard radius, in whole cells, that a search with ``cover`` dilates by.
+
+    ``radius`` rounded down to whole cells (the window of :func:`dilated_terrain`), or 0
+    below :data:`MIN_GUARD_CELLS` cells.  At 0, :class:`PathCost` measures each sample
+    against the highest corner of its own cell (the surface the dense verification
+    checks) and every chord between samples in pieces of half a cell, with the cells each
+    piece crosses: samples that close to each other cost few such pieces, and a guard of
+    one cell would close the corridors one cell wide that the verification accepts
+    (random blocks on occupancy maps).
+
+    Parameters
+    ----------
+    grid : Grid
+        Terrain.
+    radius : float
+        Guard radius in metres (:func:`guard_radius`).
+
+    Returns
+    -------
+    float
+        The radius in metres.
+
+    """
+    cells = min(radius // grid.dx, radius // grid.dy)
+    if cells < MIN_GUARD_CELLS:
+        return 0.0
+    return float(min(cells * grid.dx, cells * grid.dy))
+
+
+def route_buffer(grid, start, goal, n_samples):
+    """
+    Return the distance the route stage keeps from obstacles for a route-seeded search.
+
+    The guard radius of the straight line (:func:`guard_radius`, as before cover), or one
+    cell where the search guards no radius (:func:`covered_radius` 0): there the corridors
+    one cell wide that the search may use stay open to the route stage too, and it finds
+    corridors a cell clear of obstacles where they exist.
+
+    Parameters
+    ----------
+    grid : Grid
+        Terrain.
+    start, goal : array_like
+        End points ``(x, y, z)``.
+    n_samples : int
+        Search samples of the straight line (``search_samples``).
+
+    Returns
+    -------
+    float
+        ``buffer_m`` for :func:`agwo_planner.planning.route.find_routes`, in metres.
+
+    """
+    radius = max(guard_radius(start, goal, n_samples), grid.cell_size)
+    return radius if covered_radius(grid, radius) > 0.0 else float(grid.cell_size)
+
+
+#: A route longer than this times the straight distance gets more search samples.
+ROUTE_STRETCH = 1.25
+#: Most search samples of a long route, as a multiple of the configured number.
+MAX_SAMPLE_FACTOR = 4
+
+
+def route_samples(start, goal, n_samples, length_m):
+    """
+    Return the search samples of a path about ``length_m`` long, and the length to guard.
+
+    A path no longer than :data:`ROUTE_STRETCH` times the straight start-goal distance
+    keeps ``n_samples`` and the straight distance's guard (the paper scenario's route is
+    1.05 times its straight line).  A longer one gets samples in proportion to its length,
+    so that they are as far apart as on the straight line (at most
+    :data:`MAX_SAMPLE_FACTOR` times ``n_samples``), and its guard from its length.
+
+    Parameters
+    ----------
+    start, goal : array_like
+        End points ``(x, y, z)``.
+    n_samples : int
+        Samples of a straight path (the planner's ``search_samples``).
+    length_m : float
+        Expected path length in metres (the route's).
+
+    Returns
+    -------
+    tuple
+        ``(samples, length)``: the sample count and the ``length_m`` to pass to
+        :func:`guard_radius` (None for a path that keeps the straight distance's guard).
+
+    """
+    n_samples = int(n_samples)
+    straight = float(np.linalg.norm(np.asarray(goal, dtype=float)[:2]
+                                    - np.asarray(start, dtype=float)[:2]))
+    if not length_m > ROUTE_STRETCH * straight:
+        return n_samples, None
+    wanted = int(math.ceil((n_samples - 1) * float(length_m) / straight)) + 1
+    return min(MAX_SAMPLE_FACTOR * n_samples, wanted), float(length_m)
 
 
 # Index of the entries of the per-path breakdown returned by PathCost.breakdown().
 TOTAL, FUEL, THREAT, PENALTY, LENGTH = range(5)
 
 _P_REQ_CLEAR, _P_DTMIN, _P_DTMAX, _P_FUEL, _P_THREAT, _P_PEN0, _P_TAN_CLIMB, \
-    _P_COS_TURN, _P_MAX_AGL, _P_CEILING = range(10)
+    _P_COS_TURN, _P_MAX_AGL, _P_CEILING, _P_MAX_STEP, _P_CELL_MAX = range(12)
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True)
+def _outside(x, y, box):
+    """Return how far a point lies outside the search box (see PathCost._box)."""
+    dsx = x - box[8]
+    dsy = y - box[9]
+    dgx = x - box[10]
+    dgy = y - box[11]
+    edge = 0 if min(dsx * dsx + dsy * dsy, dgx * dgx + dgy * dgy) < box[12] else 4
+    outside = max(box[edge] - x, 0.0) + max(x - box[edge + 1], 0.0)
+    outside += max(box[edge + 2] - y, 0.0) + max(y - box[edge + 3], 0.0)
+    return outside
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True)
+def _terrain_at(x, y, heights, gx0, gy0, gdx, gdy, cell_max):
+    """Return the search terrain at a point: bilinear, or its cell's highest corner."""
+    ny, nx = heights.shape
+    xc = min(max(x, gx0), gx0 + (nx - 1) * gdx)
+    yc = min(max(y, gy0), gy0 + (ny - 1) * gdy)
+    fx = (xc - gx0) / gdx
+    fy = (yc - gy0) / gdy
+    i = min(int(fx), nx - 2)
+    j = min(int(fy), ny - 2)
+    if cell_max:
+        return max(max(heights[j, i], heights[j, i + 1]),
+                   max(heights[j + 1, i], heights[j + 1, i + 1]))
+    tx = fx - i
+    ty = fy - j
+    return ((heights[j, i] * (1.0 - tx) + heights[j, i + 1] * tx) * (1.0 - ty)
+            + (heights[j + 1, i] * (1.0 - tx) + heights[j + 1, i + 1] * tx) * ty)
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True)
+def _chord_violation(x, y, z, heights, gx0, gy0, gdx, gdy, box, nofly, req, cell_max):
+    """Return the violation depth of a point between two samples (0.0: clear)."""
+    h = _terrain_at(x, y, heights, gx0, gy0, gdx, gdy, cell_max)
+    depth = max(req - (z - h), 0.0) + _outside(x, y, box)
+    for c in range(nofly.shape[0]):
+        dzx = x - nofly[c, 0]
+        dzy = y - nofly[c, 1]
+        d2 = dzx * dzx + dzy * dzy
+        if d2 < nofly[c, 2] * nofly[c, 2] and nofly[c, 3] <= z <= nofly[c, 4]:
+            depth += nofly[c, 2] - math.sqrt(d2)
+    return depth
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True)
@@ -148,6 +303,8 @@ def _cost_kernel(points, knots, heights, gx0, gy0, gdx, gdy, box, cones, nofly, 
     cos_turn = params[_P_COS_TURN]
     max_agl = params[_P_MAX_AGL]
     ceiling = params[_P_CEILING]
+    max_step = params[_P_MAX_STEP]
+    cross = params[_P_CELL_MAX] > 0.0
     n_cones = cones.shape[0]
     n_zones = nofly.shape[0]
     for w in range(n_pop):
@@ -155,6 +312,8 @@ def _cost_kernel(points, knots, heights, gx0, gy0, gdx, gdy, box, cones, nofly, 
         threat_int = 0.0
         depth_sum = 0.0
         n_bad = 0
+        chord_sum = 0.0                     # violations between samples (cover only)
+        n_chord = 0
         excess = 0.0
         px = py = pz = 0.0
         p_prev = 0.0
@@ -222,6 +381,35 @@ def _cost_kernel(points, knots, heights, gx0, gy0, gdx, gdy, box, cones, nofly, 
                 dy = y - py
                 dz = z - pz
                 horizontal = math.sqrt(dx * dx + dy * dy)
+                if horizontal > max_step or cross:
+                    # samples further apart than the guard covers: check the chord too, in
+                    # pieces; without a guard radius also the cells each piece crosses
+                    # (the other two corners of its bounding box, as the verification)
+                    n_sub = max(1, int(math.ceil(horizontal / max_step)))
+                    for k in range(n_sub):
+                        t = (k + 1) / n_sub
+                        vx = px + t * dx
+                        vy = py + t * dy
+                        vz = pz + t * dz
+                        depth = 0.0
+                        if k < n_sub - 1:
+                            depth = _chord_violation(vx, vy, vz, heights, gx0, gy0, gdx, gdy,
+                                                     box, nofly, req, cross)
+                        if cross:
+                            # the highest corner of the cells the piece crosses (its end
+                            # points' cells, and at the sample its own cell)
+                            ux = px + k / n_sub * dx
+                            uy = py + k / n_sub * dy
+                            low = min(pz + k / n_sub * dz, vz)
+                            h = max(_terrain_at(ux, vy, heights, gx0, gy0, gdx, gdy, True),
+                                    _terrain_at(vx, uy, heights, gx0, gy0, gdx, gdy, True))
+                            if k == 0 and s > 1:
+                                h = max(h, _terrain_at(ux, uy, heights, gx0, gy0, gdx, gdy,
+                                                       True))
+                            depth += 2.0 * max(req - (low - h), 0.0)
+                        if depth > 0.0:
+                            chord_sum += depth
+                            n_chord += 1
                 seg = math.sqrt(horizontal * horizontal + dz * dz)
                 length += seg
                 threat_int += 0.5 * (p_prev + p_sum) * seg
@@ -247,7 +435,10 @@ def _cost_kernel(points, knots, heights, gx0, gy0, gdx, gdy, box, cones, nofly, 
         fuel = params[_P_FUEL] * length
         threat = params[_P_THREAT] * (threat_int / length if length > 0.0 else 0.0)
         penalty = 0.0
-        if n_bad > 0 or excess > 0.0:
+        if n_chord > 0:
+            penalty = params[_P_PEN0] * (1.0 + (depth_sum + chord_sum) / (100.0 * n_samples)
+                                         + (n_bad + n_chord) / n_samples + excess)
+        elif n_bad > 0 or excess > 0.0:
             penalty = params[_P_PEN0] * (1.0 + depth_sum / (100.0 * n_samples)
                                          + n_bad / n_samples + excess)
         out[w, 0] = fuel + threat + penalty
@@ -326,11 +517,27 @@ class PathCost:
         Least guard radius (see :func:`guard_radius`); one terrain cell makes the search
         measure against the highest node around each sample, as strict as the dense
         verification even where the samples are further apart than sharp walls are thick.
+    max_guard_m : float, optional
+        Largest guard radius (applied after ``min_guard_m``); with ``cover``, 0 measures
+        each sample against its own cell only, for corridors one cell wide.
+    length_m : float, optional
+        Expected path length the guard radius is sized for (see :func:`guard_radius`;
+        default the straight start-goal distance).
+    cover : bool
+        False (default, the paper's planner): the clearance is measured at the samples
+        only, on the bilinear terrain dilated by the guard radius (rounded down to whole
+        cells).  True (route-seeded plans): also at points along the chord of any two
+        samples further apart horizontally than twice the guard radius (a candidate longer
+        than the guard was sized for), so that the guard holds for a path of any length;
+        and where the guard is under :data:`MIN_GUARD_CELLS` cells, against the highest
+        corner of each point's cell with no dilation, along every chord in pieces of half a
+        cell (see :func:`covered_radius`).
 
     """
 
     def __init__(self, env, encoding, weights, d_t_min, d_t_max, *, n_samples=64,
-                 search_margin_m=30.0, limits=Limits(), min_guard_m=0.0):
+                 search_margin_m=30.0, limits=Limits(), min_guard_m=0.0, max_guard_m=None,
+                 length_m=None, cover=False):
         self.env = env
         self.encoding = encoding
         self.weights = weights
@@ -349,9 +556,21 @@ class PathCost:
         # so the search measures clearance against the terrain maximum within that radius
         # and keeps samples that far inside the map: what the search accepts, the dense
         # verification nearly always accepts too.
-        self.guard_radius = max(guard_radius(encoding.start, encoding.goal, self.n_samples),
-                                float(min_guard_m))
-        search = dilated_terrain(grid, self.guard_radius)
+        self.guard_radius = max(guard_radius(encoding.start, encoding.goal, self.n_samples,
+                                             length_m), float(min_guard_m))
+        if max_guard_m is not None:
+            self.guard_radius = min(self.guard_radius, float(max_guard_m))
+        #: Radius the terrain maximum of the search covers in full (metres).
+        self.covered_m = self.guard_radius
+        #: Horizontal sample spacing beyond which the chord is checked (inf: never).
+        self.max_step = math.inf
+        self.cover = bool(cover)
+        if cover:
+            # chords checked wherever samples are further apart than the guard covers
+            self.covered_m = covered_radius(grid, self.guard_radius)
+            self.max_step = (2.0 * self.guard_radius if self.covered_m > 0.0
+                             else 0.5 * min(grid.dx, grid.dy))
+        search = dilated_terrain(grid, self.covered_m)
         self._grid = (search.heights, search.x0, search.y0, search.dx, search.dy)
         xmin, xmax, ymin, ymax = grid.extent
         r = min(self.guard_radius, 0.25 * (xmax - xmin), 0.25 * (ymax - ymin))
@@ -372,6 +591,7 @@ class PathCost:
             math.cos(math.radians(limits.max_turn_deg)) if limits.max_turn_deg else -2.0,
             limits.max_agl_m if limits.max_agl_m else math.inf,
             _search_ceiling(limits.ceiling_m, search_margin_m, encoding.start, encoding.goal),
+            self.max_step, 1.0 if cover and self.covered_m == 0.0 else 0.0,
         ], dtype=np.float64)
 
     def breakdown(self, X):
@@ -407,6 +627,39 @@ class PathCost:
     def __call__(self, X):
         """Return the total cost of every decision vector, shape ``(n_pop,)``."""
         return self.breakdown(X)[:, TOTAL]
+
+    def polyline_clear(self, points):
+        """
+        Return whether a polyline keeps the search's terrain clearance (with ``cover``).
+
+        The legs are sampled every half cell and measured as the search measures samples
+        (the highest corner of their cell of the dilated terrain, plus the required
+        clearance); the end points, which may sit closer (start and goal), are skipped.
+
+        Parameters
+        ----------
+        points : array_like
+            Polyline ``(m, 3)``, e.g. a route of the route stage.
+
+        Returns
+        -------
+        bool
+            True if every interior sample is clear.
+
+        """
+        points = np.asarray(points, dtype=float)
+        heights, gx0, gy0, gdx, gdy = self._grid
+        search = Grid(heights, gx0, gy0, gdx, gdy)
+        step = 0.5 * min(gdx, gdy)
+        legs = [np.linspace(a, b, max(2, int(math.ceil(np.linalg.norm(b[:2] - a[:2]) / step))
+                                      + 1))[1:] for a, b in zip(points[:-1], points[1:])]
+        dense = np.concatenate(legs)[:-1]
+        if not len(dense):
+            return True
+        xmin, xmax, ymin, ymax = self.env.extent
+        x, y = np.clip(dense[:, 0], xmin, xmax), np.clip(dense[:, 1], ymin, ymax)
+        surface = search.cell_max if self.params[_P_CELL_MAX] > 0.0 else search.height
+        return bool(np.all(dense[:, 2] - surface(x, y) >= self.params[_P_REQ_CLEAR]))
 
 
 def _search_nofly(zones, guard_radius, margin, start, goal):
@@ -488,6 +741,39 @@ def cost_reference(cost, X):
         p_sum = np.zeros_like(x)
     dP = np.diff(P, axis=1)
     horizontal = np.hypot(dP[..., 0], dP[..., 1])
+    chord_depth, chord_bad = np.zeros(len(P)), np.zeros(len(P))
+    cross = prm[_P_CELL_MAX] > 0.0
+    surface = search.cell_max if cross else search.height
+    for w, k in zip(*np.nonzero((horizontal > cost.max_step) | cross)):
+        # chords longer than the guard covers (cover=True), in pieces
+        n_sub = max(1, math.ceil(horizontal[w, k] / cost.max_step))
+        ends = P[w, k] + (np.arange(n_sub + 1) / n_sub)[:, None] * dP[w, k]
+        q = ends[1:-1]
+        near = np.minimum((q[:, 0] - box[8]) ** 2 + (q[:, 1] - box[9]) ** 2,
+                          (q[:, 0] - box[10]) ** 2 + (q[:, 1] - box[11]) ** 2) < box[12]
+        lo_x, hi_x, lo_y, hi_y = (np.where(near, box[c], box[c + 4]) for c in range(4))
+        d = (np.maximum(prm[_P_REQ_CLEAR] - q[:, 2] + surface(
+            np.clip(q[:, 0], xmin, xmax), np.clip(q[:, 1], ymin, ymax)), 0)
+            + np.maximum(lo_x - q[:, 0], 0) + np.maximum(q[:, 0] - hi_x, 0)
+            + np.maximum(lo_y - q[:, 1], 0) + np.maximum(q[:, 1] - hi_y, 0))
+        if len(zones):
+            dz = np.hypot(q[:, None, 0] - zones[:, 0], q[:, None, 1] - zones[:, 1])
+            inside = ((dz < zones[:, 2]) & (q[:, None, 2] >= zones[:, 3])
+                      & (q[:, None, 2] <= zones[:, 4]))
+            d = d + np.where(inside, zones[:, 2] - dz, 0.0).sum(-1)
+        d = np.append(d, 0.0)                       # piece k ends at point k + 1
+        if cross:
+            u, v = ends[:-1], ends[1:]
+            low = np.minimum(u[:, 2], v[:, 2])
+            def top(cx, cy):
+                return search.cell_max(np.clip(cx, xmin, xmax), np.clip(cy, ymin, ymax))
+
+            h = np.maximum(top(u[:, 0], v[:, 1]), top(v[:, 0], u[:, 1]))
+            if k > 0:                               # the sample's own cell (not the start)
+                h[0] = max(h[0], top(u[0, 0], u[0, 1]))
+            d = d + 2.0 * np.maximum(prm[_P_REQ_CLEAR] - (low - h), 0)
+        chord_depth[w] += d[d > 0].sum()
+        chord_bad[w] += np.count_nonzero(d > 0)
     seg = np.sqrt(horizontal ** 2 + dP[..., 2] ** 2)
     length = seg.sum(1)
     threat_int = (0.5 * (p_sum[:, 1:] + p_sum[:, :-1]) * seg).sum(1)
@@ -504,7 +790,8 @@ def cost_reference(cost, X):
     fuel = prm[_P_FUEL] * length
     threat = prm[_P_THREAT] * np.where(length > 0, threat_int / np.where(length > 0, length, 1),
                                        0.0)
-    infeasible = (bad.sum(1) > 0) | (excess > 0)
-    violation = 1 + depth.sum(1) / (100.0 * n) + bad.sum(1) / n + excess
+    n_bad = bad.sum(1) + chord_bad
+    infeasible = (n_bad > 0) | (excess > 0)
+    violation = 1 + (depth.sum(1) + chord_depth) / (100.0 * n) + n_bad / n + excess
     penalty = np.where(infeasible, prm[_P_PEN0] * violation, 0.0)
     return np.stack([fuel + threat + penalty, fuel, threat, penalty, length], axis=1)

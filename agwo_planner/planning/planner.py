@@ -18,11 +18,12 @@ import time
 from typing import Optional
 
 from agwo_planner.codes import Code
-from agwo_planner.limits import check_planner_budget
+from agwo_planner.limits import (check_planner_budget, MAX_BATCH_POINTS, MAX_PLAN_WORK,
+                                 MAX_SEARCH_SAMPLES, plan_work, WORK_FREE_TIME_BUDGET_S)
 from agwo_planner.optim.base import check_int, run, STATUS_CANCELLED
 from agwo_planner.optim.registry import canonical_name, make_optimizer, REGISTRY
-from agwo_planner.planning.cost import (CostWeights, FUEL, guard_radius, LENGTH, Limits, PathCost,
-                                        PENALTY, THREAT, TOTAL)
+from agwo_planner.planning.cost import (CostWeights, FUEL, LENGTH, Limits, PathCost, PENALTY,
+                                        route_buffer, route_samples, THREAT, TOTAL)
 from agwo_planner.planning.encoding import (DEFAULT_WAYPOINTS, ENCODINGS, PathEncoding,
                                             sample_spline)
 from agwo_planner.planning.route import DEFAULT_MAX_CELLS, find_routes, MAX_CELLS, NO_ROUTE
@@ -494,7 +495,8 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
                             d_t_max=config.d_t_max, margin_m=config.search_margin_m,
                             weights=config.weights, n_routes=config.n_routes,
                             max_cells=config.route_cells,
-                            buffer_m=guard_radius(start, goal, config.search_samples))
+                            buffer_m=route_buffer(env.terrain, start, goal,
+                                                  config.search_samples))
         route_stats = _route_stats(route)
         base['route'] = route_stats
         if not route.ok:
@@ -519,13 +521,28 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
     history = []
     archive = _Archive(config.candidates_to_verify)
     samples, margin = config.search_samples, config.search_margin_m
+    guard_length = None
+    if seeded:
+        # a long route gets samples (and a guard) sized for its length, not the straight line
+        samples, guard_length = _route_sampling(config, route, start, goal,
+                                                len(env.cones) + len(env.no_fly))
     report = None
+    max_guard = None
     rounds = 1 + config.repair_rounds
     for round_index in range(rounds):
-        # seeded: at least one cell of guard (unseeded: as before, for bit-for-bit results)
+        # seeded: at least one cell of guard, covering the whole radius and every chord of
+        # a candidate longer than the guard was sized for (unseeded: as before, bit for bit)
         cost = PathCost(env, encoding, config.weights, config.d_t_min, config.d_t_max,
                         n_samples=samples, search_margin_m=margin, limits=config.limits,
-                        min_guard_m=env.terrain.cell_size if seeded else 0.0)
+                        min_guard_m=env.terrain.cell_size if seeded else 0.0,
+                        max_guard_m=max_guard, length_m=guard_length, cover=seeded)
+        if seeded and round_index == 0 and not cost.polyline_clear(route.routes[0]):
+            # the best corridor is narrower than the guard (one cell wide): guard each
+            # sample's own cell only, with chords checked every half cell
+            max_guard = 0.0
+            cost = PathCost(env, encoding, config.weights, config.d_t_min, config.d_t_max,
+                            n_samples=samples, search_margin_m=margin, limits=config.limits,
+                            max_guard_m=max_guard, length_m=guard_length, cover=True)
         remaining = None
         if config.time_budget_s is not None:
             remaining = config.time_budget_s - (time.perf_counter() - t0)
@@ -617,6 +634,25 @@ def _stall_stop(k, tol, min_nit, callback):
             return True
         return stop
     return watch
+
+
+def _route_sampling(config, route, start, goal, n_threats):
+    """
+    Return the search samples and the guard length of a route-seeded plan.
+
+    :func:`~agwo_planner.planning.cost.route_samples` of the best route, capped so that
+    the search stays within the stated limits of :mod:`agwo_planner.limits` (samples,
+    batch points and, without a short time budget, search work) that ``config`` itself
+    met; a capped count keeps the route's guard length, so its guard grows instead.
+    """
+    samples, length = route_samples(start, goal, config.search_samples, route.lengths[0])
+    if samples > config.search_samples:
+        cap = min(MAX_SEARCH_SAMPLES, MAX_BATCH_POINTS // config.pop_size)
+        if config.time_budget_s is None or config.time_budget_s > WORK_FREE_TIME_BUDGET_S:
+            per_sample = plan_work(config, n_threats) / config.search_samples
+            cap = min(cap, int(MAX_PLAN_WORK / per_sample))
+        samples = max(config.search_samples, min(samples, cap))
+    return samples, length
 
 
 def _route_stats(route):
