@@ -256,7 +256,7 @@ def _outside(x, y, box):
     return outside
 
 
-@numba.njit(cache=True, nogil=True, fastmath=True)
+@numba.njit(cache=True, nogil=True, fastmath=True, inline='always')
 def _terrain_at(x, y, heights, gx0, gy0, gdx, gdy, cell_max):
     """Return the search terrain at a point: bilinear, or its cell's highest corner."""
     ny, nx = heights.shape
@@ -275,7 +275,7 @@ def _terrain_at(x, y, heights, gx0, gy0, gdx, gdy, cell_max):
             + (heights[j + 1, i] * (1.0 - tx) + heights[j + 1, i + 1] * tx) * ty)
 
 
-@numba.njit(cache=True, nogil=True, fastmath=True)
+@numba.njit(cache=True, nogil=True, fastmath=True, inline='always')
 def _chord_violation(x, y, z, heights, gx0, gy0, gdx, gdy, box, nofly, req, cell_max):
     """Return the violation depth of a point between two samples (0.0: clear)."""
     h = _terrain_at(x, y, heights, gx0, gy0, gdx, gdy, cell_max)
@@ -323,13 +323,7 @@ def _cost_kernel(points, knots, heights, gx0, gy0, gdx, gdy, box, cones, nofly, 
             z = points[w, s, 2]
             # leaving the map (shrunk by the guard radius away from the end points, which
             # may sit on its edge) is a violation; terrain is bilinear, clamped
-            dsx = x - box[8]
-            dsy = y - box[9]
-            dgx = x - box[10]
-            dgy = y - box[11]
-            edge = 0 if min(dsx * dsx + dsy * dsy, dgx * dgx + dgy * dgy) < box[12] else 4
-            outside = max(box[edge] - x, 0.0) + max(x - box[edge + 1], 0.0)
-            outside += max(box[edge + 2] - y, 0.0) + max(y - box[edge + 3], 0.0)
+            outside = _outside(x, y, box)
             xc = min(max(x, gx0), xmax)
             yc = min(max(y, gy0), ymax)
             fx = (xc - gx0) / gdx
