@@ -201,18 +201,22 @@ ROUTE_STRETCH = 1.25
 MAX_SAMPLE_FACTOR = 4
 
 
-def route_samples(start, goal, n_samples, length_m):
+def route_samples(grid, start, goal, n_samples, length_m):
     """
     Return the search samples of a path about ``length_m`` long, and the length to guard.
 
     A path no longer than :data:`ROUTE_STRETCH` times the straight start-goal distance
     keeps ``n_samples`` and the straight distance's guard (the paper scenario's route is
-    1.05 times its straight line).  A longer one gets samples in proportion to its length,
-    so that they are as far apart as on the straight line (at most
-    :data:`MAX_SAMPLE_FACTOR` times ``n_samples``), and its guard from its length.
+    1.05 times its straight line), and so does any path where the straight distance's
+    guard is under :data:`MIN_GUARD_CELLS` cells of ``grid`` (the search then checks every
+    chord in half cells, see :func:`covered_radius`).  A longer one gets samples in
+    proportion to its length, so that they are as far apart as on the straight line (at
+    most :data:`MAX_SAMPLE_FACTOR` times ``n_samples``), and its guard from its length.
 
     Parameters
     ----------
+    grid : Grid
+        Terrain.
     start, goal : array_like
         End points ``(x, y, z)``.
     n_samples : int
@@ -230,7 +234,8 @@ def route_samples(start, goal, n_samples, length_m):
     n_samples = int(n_samples)
     straight = float(np.linalg.norm(np.asarray(goal, dtype=float)[:2]
                                     - np.asarray(start, dtype=float)[:2]))
-    if not length_m > ROUTE_STRETCH * straight:
+    guard = max(guard_radius(start, goal, n_samples), grid.cell_size)
+    if not length_m > ROUTE_STRETCH * straight or covered_radius(grid, guard) == 0.0:
         return n_samples, None
     wanted = int(math.ceil((n_samples - 1) * float(length_m) / straight)) + 1
     return min(MAX_SAMPLE_FACTOR * n_samples, wanted), float(length_m)

@@ -524,8 +524,7 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
     guard_length = None
     if seeded:
         # a long route gets samples (and a guard) sized for its length, not the straight line
-        samples, guard_length = _route_sampling(config, route, start, goal,
-                                                len(env.cones) + len(env.no_fly))
+        samples, guard_length = _route_sampling(config, route, env, start, goal)
     report = None
     max_guard = None
     rounds = 1 + config.repair_rounds
@@ -636,7 +635,7 @@ def _stall_stop(k, tol, min_nit, callback):
     return watch
 
 
-def _route_sampling(config, route, start, goal, n_threats):
+def _route_sampling(config, route, env, start, goal):
     """
     Return the search samples and the guard length of a route-seeded plan.
 
@@ -645,8 +644,10 @@ def _route_sampling(config, route, start, goal, n_threats):
     batch points and, without a short time budget, search work) that ``config`` itself
     met; a capped count keeps the route's guard length, so its guard grows instead.
     """
-    samples, length = route_samples(start, goal, config.search_samples, route.lengths[0])
+    samples, length = route_samples(env.terrain, start, goal, config.search_samples,
+                                    route.lengths[0])
     if samples > config.search_samples:
+        n_threats = len(env.cones) + len(env.no_fly)
         cap = min(MAX_SEARCH_SAMPLES, MAX_BATCH_POINTS // config.pop_size)
         if config.time_budget_s is None or config.time_budget_s > WORK_FREE_TIME_BUDGET_S:
             per_sample = plan_work(config, n_threats) / config.search_samples
