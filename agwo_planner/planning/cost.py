@@ -764,12 +764,13 @@ def cost_reference(cost, X):
         if cross:
             u, v = ends[:-1], ends[1:]
             low = np.minimum(u[:, 2], v[:, 2])
-            def top(cx, cy):
-                return search.cell_max(np.clip(cx, xmin, xmax), np.clip(cy, ymin, ymax))
-
-            h = np.maximum(top(u[:, 0], v[:, 1]), top(v[:, 0], u[:, 1]))
+            h = np.maximum(search.cell_max(np.clip(u[:, 0], xmin, xmax),
+                                           np.clip(v[:, 1], ymin, ymax)),
+                           search.cell_max(np.clip(v[:, 0], xmin, xmax),
+                                           np.clip(u[:, 1], ymin, ymax)))
             if k > 0:                               # the sample's own cell (not the start)
-                h[0] = max(h[0], top(u[0, 0], u[0, 1]))
+                h[0] = max(h[0], search.cell_max(np.clip(u[0, 0], xmin, xmax),
+                                                 np.clip(u[0, 1], ymin, ymax)))
             d = d + 2.0 * np.maximum(prm[_P_REQ_CLEAR] - (low - h), 0)
         chord_depth[w] += d[d > 0].sum()
         chord_bad[w] += np.count_nonzero(d > 0)
