@@ -1027,6 +1027,14 @@ def suite_section(docs, figures):
         + ', '.join(f"{recs[(n, old)]['runtime_median_s']:.2f} s" for n in unsolvable)
         + ') and fails.',
         '',
+    ]
+    run = docs.get('meta', {}).get('sections', {}).get('suite')
+    if run:
+        lines += [f"The suite ran in {run['runtime_s']:.0f} s with load average (1, 5, 15 min) "
+                  f"{', '.join(f'{v:.2f}' for v in run['load_start'])} at its start and "
+                  f"{', '.join(f'{v:.2f}' for v in run['load_end'])} at its end (a shared "
+                  'machine: plan times compare only within one run).', '']
+    lines += [
         '### Targets',
         '',
     ]
@@ -1087,8 +1095,8 @@ def write_report(docs, figures, published, out_dir):
         f"benchmarks took {meta['benchmarks_runtime_s'] / 60:.1f} min ("
         + ', '.join(f"{k} {v['runtime_s']:.0f} s" for k, v in sections.items()) + ').'
         + ''.join(f"  Updated {u['at']}: {', '.join(u['sections'])} re-run with "
-                  '`--suite-only` (the other sections are from the generation above, with '
-                  'the same seeds).' for u in meta.get('updates', [])),
+                  f"{u.get('how', '`--suite-only`')} (the other sections are from the "
+                  'generation above, with the same seeds).' for u in meta.get('updates', [])),
         '',
         'The machine is shared (other engineers run tests on it): load averages (1, 5, 15 min) '
         f'at the start and end of each section were {loads}.  A load above 2 on these 2 cores '

@@ -245,7 +245,7 @@ def route_samples(grid, start, goal, n_samples, length_m):
 TOTAL, FUEL, THREAT, PENALTY, LENGTH = range(5)
 
 _P_REQ_CLEAR, _P_DTMIN, _P_DTMAX, _P_FUEL, _P_THREAT, _P_PEN0, _P_TAN_CLIMB, \
-    _P_COS_TURN, _P_MAX_AGL, _P_CEILING, _P_MAX_STEP, _P_CELL_MAX = range(12)
+    _P_COS_TURN, _P_MAX_AGL, _P_MAX_STEP, _P_CELL_MAX, _P_CEILING = range(12)
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True)
@@ -589,8 +589,8 @@ class PathCost:
             math.tan(math.radians(limits.max_climb_deg)) if limits.max_climb_deg else math.inf,
             math.cos(math.radians(limits.max_turn_deg)) if limits.max_turn_deg else -2.0,
             limits.max_agl_m if limits.max_agl_m else math.inf,
-            _search_ceiling(limits.ceiling_m, search_margin_m, encoding.start, encoding.goal),
             self.max_step, 1.0 if cover and self.covered_m == 0.0 else 0.0,
+            _search_ceiling(limits.ceiling_m, search_margin_m, encoding.start, encoding.goal),
         ], dtype=np.float64)
 
     def breakdown(self, X):

@@ -90,6 +90,10 @@ class PlannerConfig:
         Optional hard limits, checked by the cost and by the verification.
     search_samples : int
         Samples per path during the search (the dense check happens at verification).
+        With route seeding, a route more than 1.25 times the straight line raises it in
+        proportion to the route's length (at most 4x, within the limits), and the search
+        checks the chords of samples further apart than its guard covers
+        (:class:`~agwo_planner.planning.cost.PathCost` with ``cover``).
     search_margin_m : float
         Extra clearance required during the search.
     candidates_to_verify : int
