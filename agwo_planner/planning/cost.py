@@ -563,7 +563,6 @@ class PathCost:
         self.covered_m = self.guard_radius
         #: Horizontal sample spacing beyond which the chord is checked (inf: never).
         self.max_step = math.inf
-        self.cover = bool(cover)
         if cover:
             # chords checked wherever samples are further apart than the guard covers
             self.covered_m = covered_radius(grid, self.guard_radius)
