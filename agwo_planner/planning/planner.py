@@ -824,6 +824,11 @@ def _local_cmaes(fun, u0, max_nfev, rng, sigma0=POLISH_SIGMA, popsize=POLISH_POP
     ``fun(U (k, n)) -> (k,)``.  Returns ``(u, f, nfev)`` of the best point evaluated,
     ``u0`` included; stops when the budget is spent or every coordinate's step is below
     ``xtol``.
+
+    Why not pycma (``cma``, used by the benchmarks): measured on the paper path (2000
+    evaluations, 24 per generation, 2026-12-16, load 1.4), pycma's ask/tell loop took
+    158-163 ms where this one takes 13-15 ms for the same cost calls and a fitness within
+    0.005 of it, and ``import cma`` takes 1.1-1.4 s, more than a whole plan's cold start.
     """
     n = len(u0)
     f_best = float(fun(u0[None])[0])
