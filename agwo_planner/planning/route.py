@@ -349,8 +349,9 @@ def find_routes(env, start, goal, *, top_m, d_t_min=10.0, d_t_max=300.0, margin_
         Edge costs inside a band are multiplied by ``1 + penalty`` (> 0).
     buffer_m : float, optional
         Horizontal distance the straightened legs of a route keep from cells whose safe
-        altitude is above them (default one cell; the planner passes its search's guard
-        radius plus one cell).
+        altitude is above them (default one cell; the planner passes
+        :func:`agwo_planner.planning.cost.route_buffer`: its search's guard radius, or
+        one cell where the search guards none).
 
     Returns
     -------
