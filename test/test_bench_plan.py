@@ -8,7 +8,6 @@ import json
 import os
 from pathlib import Path
 import threading
-import time
 
 from agwo_planner.bench import planning
 from agwo_planner.bench.optimizers import bench_algorithms, CmaEs, DifferentialEvolution
@@ -220,18 +219,18 @@ def test_reference_optimizers_restart_instead_of_stopping(cls):
 
 
 def test_de_thread_ends_with_its_optimizer():
-    before = threading.active_count()
+    # count this optimizer's own thread: other tests' threads may end meanwhile
+    before = set(threading.enumerate())
     opt = DifferentialEvolution([(-1.0, 1.0)] * 2, pop_size=5, max_iter=5, rng=1)
     for _ in range(5):
         X = opt.ask()
         opt.tell(X, _shifted_sphere(X))
-    assert threading.active_count() == before + 1
+    started = [t for t in threading.enumerate() if t not in before]
+    assert [t.name for t in started] == ['agwo-bench-de']
     del opt, X
     gc.collect()
-    deadline = time.monotonic() + 5.0
-    while threading.active_count() > before and time.monotonic() < deadline:
-        time.sleep(0.01)
-    assert threading.active_count() == before
+    started[0].join(timeout=5.0)
+    assert not started[0].is_alive()
 
 
 def test_reference_optimizers_reject_bad_options():
