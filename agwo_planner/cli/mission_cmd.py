@@ -36,11 +36,9 @@ import math
 import sys
 import threading
 
+from agwo_planner.mavlink.defaults import (DEFAULT_COST_TOLERANCE, DEFAULT_ENVELOPE_H_M,
+                                           DEFAULT_ENVELOPE_V_M, DEFAULT_MAX_HOME_OFFSET_M)
 from agwo_planner.mavlink.export import write_mission_file
-from agwo_planner.mavlink.flight import (build_verified, DEFAULT_COST_TOLERANCE,
-                                         DEFAULT_ENVELOPE_H_M, DEFAULT_ENVELOPE_V_M,
-                                         DEFAULT_MAX_HOME_OFFSET_M, FlightModel,
-                                         MissionRefused, plan_return_path)
 from agwo_planner.mavlink.geodesy import GeoPoint
 from agwo_planner.mavlink.items import (AltFrame, Autopilot, DEFAULT_MAX_ITEMS, EndAction,
                                         MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_PX4,
@@ -444,6 +442,8 @@ def load_plan(path):
 
 def _context(args, is_safe):
     """Return the plan, origin, flight model and conversions of a build (or exit)."""
+    from agwo_planner.mavlink.flight import FlightModel     # numba, scipy: not for --help
+
     plan = load_plan(args.plan)
     origin = args.origin or plan.get('origin')
     if origin is None:
@@ -483,6 +483,8 @@ def _ground_z(ctx, xy):
 def _verified(ctx, args, *, home_xy, home_alt, home_latlon, home_source, rtl_alt,
               allow_offset=False, max_offset=math.inf):
     """Build and verify the mission and the whole flight; exit 1 with the reason."""
+    from agwo_planner.mavlink.flight import build_verified, MissionRefused, plan_return_path
+
     plan, model = ctx['plan'], ctx['model']
     path = plan['path']
     back = None

@@ -37,19 +37,17 @@ receivers and MAVLink report them.
 from dataclasses import dataclass, field
 import math
 import os
-from typing import Optional, Tuple
+from typing import Optional, Tuple, TYPE_CHECKING
 
 from agwo_planner.env.model import Environment, Grid
 from agwo_planner.limits import check_grid_cells, MAX_ABS_M, MIN_CELL_M
 import numpy as np
-import rasterio
-from rasterio.crs import CRS
-from rasterio.enums import Resampling
-from rasterio.errors import CRSError, RasterioError
-from rasterio.transform import Affine, array_bounds
-from rasterio.warp import reproject, transform as warp_transform, transform_bounds
-from rasterio.windows import from_bounds, Window
-from scipy import ndimage
+
+if TYPE_CHECKING:
+    from rasterio.crs import CRS
+
+# rasterio (~0.1 s) and scipy.ndimage are imported where a raster is read or a CRS is
+# parsed, so that importing the package (and planning on a synthetic scenario) skips them.
 
 #: CRS of the latitudes and longitudes taken and returned by :class:`GeoReference`.
 GEODETIC_CRS = 'EPSG:4326'
@@ -92,9 +90,12 @@ class GeoReference:
     epsg: Optional[int] = None
     source_crs: Optional[str] = None
     origin: Tuple[float, float, float] = field(init=False)
-    _crs_obj: CRS = field(init=False, repr=False, compare=False)
+    _crs_obj: 'CRS' = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
+        from rasterio.crs import CRS
+        from rasterio.errors import CRSError
+
         try:
             crs_obj = CRS.from_user_input(self.crs)
         except CRSError as exc:
@@ -287,6 +288,9 @@ def load_raster(path, *, band=1, target_resolution=None, bounds=None, assume_crs
     if nodata_fill not in NODATA_FILLS:
         raise ValueError(f'nodata_fill must be one of {NODATA_FILLS}, got {nodata_fill!r}')
     height_scale = _float_arg('height_scale', height_scale, positive=True)
+    import rasterio
+    from rasterio.errors import RasterioError
+
     try:
         with rasterio.open(path) as ds:
             return _load(ds, path, band, target_resolution, bounds, assume_crs, resampling,
@@ -300,6 +304,10 @@ def load_raster(path, *, band=1, target_resolution=None, bounds=None, assume_crs
 
 def _load(ds, path, band, target_resolution, bounds, assume_crs, resampling, nodata_fill,
           height_scale):
+    from rasterio.enums import Resampling
+    from rasterio.errors import CRSError, RasterioError
+    from rasterio.windows import from_bounds, Window
+
     if band > ds.count:
         raise ValueError(f'band must be in 1..{ds.count} for raster {path!r}, got {band}')
     src_t = ds.transform
@@ -377,6 +385,10 @@ def _load(ds, path, band, target_resolution, bounds, assume_crs, resampling, nod
 
 def _warp(heights, src_t, src_crs, dst_crs, unit, resolution_m, resampling, path):
     """Warp ``heights`` (rows as in the file) to a north-up grid in ``dst_crs``."""
+    from rasterio.enums import Resampling
+    from rasterio.transform import Affine, array_bounds
+    from rasterio.warp import reproject, transform_bounds
+
     rows, cols = heights.shape
     rotated = not (src_crs == dst_crs and src_t.b == 0 and src_t.d == 0)
     if src_crs == dst_crs:
@@ -473,6 +485,8 @@ def _trim_uncovered(covered):
 
 def _fill_nodata(heights, how):
     """Return ``(filled heights, number of cells filled)``."""
+    from scipy import ndimage
+
     invalid = ~np.isfinite(heights)
     count = int(invalid.sum())
     if count == 0:
@@ -507,6 +521,8 @@ def local_metric_crs(crs, transform, rows, cols):
         centred on it beyond 84 degrees of latitude.
 
     """
+    from rasterio.crs import CRS
+
     lon, lat = transform @ (cols / 2.0, rows / 2.0)
     if crs != CRS.from_user_input(GEODETIC_CRS):
         lon_a, lat_a = _transform_points(crs, GEODETIC_CRS, np.array([lon]), np.array([lat]))
@@ -541,6 +557,9 @@ def parse_crs(value, name='crs'):
         If ``value`` is not a known CRS.
 
     """
+    from rasterio.crs import CRS
+    from rasterio.errors import CRSError
+
     if isinstance(value, bool) or not isinstance(value, (str, int)):
         raise ValueError(f'{name} must be an EPSG code or a CRS string, got {value!r}')
     try:
@@ -554,6 +573,8 @@ def parse_crs(value, name='crs'):
 
 
 def _transform_points(src, dst, xs, ys):
+    from rasterio.warp import transform as warp_transform
+
     xs = np.asarray(xs, dtype=float)
     ys = np.asarray(ys, dtype=float)
     shape = xs.shape
@@ -566,6 +587,8 @@ def _transform_points(src, dst, xs, ys):
 
 
 def _resampling(value):
+    from rasterio.enums import Resampling
+
     if isinstance(value, Resampling):
         return value
     if isinstance(value, str) and value in Resampling.__members__:

@@ -71,7 +71,6 @@ from agwo_planner.limits import (check_grid_cells, check_threat_fusion, MAX_ABS_
                                  shown)
 from agwo_planner.optim.registry import canonical_name
 import numpy as np
-from rasterio.enums import Resampling
 import yaml
 
 #: Environment variable: folders (``os.pathsep``-separated) searched for relative raster paths.
@@ -528,6 +527,8 @@ def _raster_terrain(spec, base_dir):
         kwargs['target_resolution'] = norm['resolution'] = _number(
             spec['resolution'], 'terrain.resolution', gt=0)
     if spec.get('resampling') is not None:
+        from rasterio.enums import Resampling      # only for raster terrain (~0.1 s import)
+
         kwargs['resampling'] = norm['resampling'] = _choice(
             spec['resampling'], 'terrain.resampling', tuple(Resampling.__members__))
     if spec.get('bounds') is not None:

@@ -36,6 +36,8 @@ import math
 from typing import Optional, Tuple
 
 from agwo_planner.env.model import Grid, NoFlyZone
+from agwo_planner.mavlink.defaults import (DEFAULT_COST_TOLERANCE, DEFAULT_ENVELOPE_H_M,
+                                           DEFAULT_ENVELOPE_V_M, DEFAULT_MAX_HOME_OFFSET_M)
 from agwo_planner.mavlink.items import build_mission, EndAction
 from agwo_planner.mavlink.thinning import path_deviation, UnsafePathError
 from agwo_planner.planning.cost import CostWeights, Limits
@@ -44,14 +46,6 @@ from agwo_planner.planning.verify import verify_path
 import numpy as np
 from scipy import ndimage
 
-#: Horizontal half-width (m) of the track envelope around every leg (SITL: 3.1 m).
-DEFAULT_ENVELOPE_H_M = 5.0
-#: Vertical half-width (m) of the track envelope (SITL: 0.2 m).
-DEFAULT_ENVELOPE_V_M = 1.0
-#: Largest horizontal distance (m) of the vehicle's home from the plan's start.
-DEFAULT_MAX_HOME_OFFSET_M = 10.0
-#: Largest relative excess of the mission's eq. 4 cost over the path's.
-DEFAULT_COST_TOLERANCE = 0.01
 #: Numerical slack of the crash-probability comparison.
 PROBABILITY_EPS = 1e-9
 #: Legs shorter than this (m) are not checked as legs (their ends are).

@@ -16,7 +16,9 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-import pymap3d
+
+# pymap3d (~25 ms to import) is imported by the functions that use it: ``agwo --help``
+# reaches this module through the mission item model and needs none of them.
 
 #: Scale of MAVLink's integer latitude/longitude fields (degrees * 1e7).
 E7 = 10_000_000
@@ -165,6 +167,8 @@ def enu_to_geodetic(enu, origin):
         ``(n, 3)`` array of latitude (deg), longitude (deg) and ellipsoidal height (m).
 
     """
+    import pymap3d
+
     o = _as_origin(origin)
     arr = _points('enu', enu, 3)
     lat, lon, h = pymap3d.enu2geodetic(arr[:, 0], arr[:, 1], arr[:, 2], o.lat, o.lon, o.alt)
@@ -188,6 +192,8 @@ def geodetic_to_enu(lla, origin):
         ``(n, 3)`` east, north, up offsets in metres.
 
     """
+    import pymap3d
+
     o = _as_origin(origin)
     arr = _points('lla', lla, 3)
     e, n, u = pymap3d.geodetic2enu(arr[:, 0], arr[:, 1], arr[:, 2], o.lat, o.lon, o.alt)
@@ -215,6 +221,8 @@ def map_to_global(points, origin):
         ``(n, 3)`` latitude (deg), longitude (deg), altitude (m, the map's datum).
 
     """
+    import pymap3d
+
     o = _as_origin(origin)
     arr = _points('points', points, 3)
     zero = np.zeros(len(arr))
@@ -239,6 +247,8 @@ def global_to_map(lla, origin):
         ``(n, 3)`` map-frame points ``(x, y, z)``.
 
     """
+    import pymap3d
+
     o = _as_origin(origin)
     arr = _points('lla', lla, 3)
     # The tangent-plane point (x, y, 0) lies above the ellipsoid away from the origin:

@@ -26,7 +26,6 @@ import math
 
 from agwo_planner.limits import MAX_PATH_POSES
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 ENCODINGS = ('stations', 'free3d')
 #: Waypoints of an encoding when none are asked for (the planner's unseeded default).
@@ -54,6 +53,8 @@ def spline_basis(n_knots, samples):
     u = np.linspace(0.0, 1.0, samples) if np.isscalar(samples) else np.asarray(samples)
     if n_knots == 2:
         return np.stack([1.0 - u, u], axis=1)
+    from scipy.interpolate import CubicSpline     # lazy: scipy.interpolate costs ~0.1-0.3 s
+
     spline = CubicSpline(u_knots, np.eye(n_knots), bc_type='natural')
     basis = spline(u)
     basis[0] = 0.0
