@@ -1,53 +1,160 @@
 # Copyright 2026 agwo_planner contributors
 # SPDX-License-Identifier: Apache-2.0
 """
-Measure the cold start: ``import agwo_planner`` and ``agwo plan`` as processes; print JSON.
+Measure the cold start: ``import agwo_planner``, ``agwo --help`` and ``agwo plan``; print JSON.
 
-Usage: ``.venv/bin/python scripts/bench_cold_start.py [--repeat N]``.  Each number is
-the median wall time of N fresh processes (numba's on-disk cache is warm after the first
-plan, which is run once before timing); the plan is the paper scenario at its budget.
-The load average is printed with the numbers, since a shared machine inflates them.
+Usage: ``.venv/bin/python scripts/bench_cold_start.py [--repeat N] [--compare BIN]``.
+Each number is the median wall time of N fresh processes, the commands interleaved (one
+of each per round, so that a change of load hits all alike); numba's on-disk cache is
+warm (one plan is run before timing); the plan is the paper scenario at its budget.
+``--compare`` times the ``agwo`` of another install too (e.g. ``/work/main/.venv/bin``),
+interleaved with this one.
+
+``plan_breakdown`` explains the plan's process time: the import time of its process
+(``python -X importtime``, each module's own time summed per top-level package, so the
+attribution does not depend on the import order), and in one process the import of the
+CLI and the planner, a first plan (numba loads the cached kernel: its typing and target
+registries are built then) and a second, warm plan.  The load average is printed with the
+numbers, since a shared machine inflates them.
 """
 
 import argparse
+import importlib.util
 import json
 import os
 from pathlib import Path
+import re
+import resource
 import statistics
 import subprocess
 import sys
 import time
 
 BIN = Path(sys.executable).parent
+TARGET_S = 0.6
+PLAN_ARGS = ['plan', '--seed', '1', '--quiet']
+
+# One process: import what `agwo plan` imports, then plan twice (first: numba's cache load).
+_STAGES = f'''
+import json, time
+t0 = time.perf_counter()
+from agwo_planner.cli.main import build_parser
+parser = build_parser()
+t1 = time.perf_counter()
+import agwo_planner.env.scenario, agwo_planner.planning.planner, scipy.interpolate
+t2 = time.perf_counter()
+args = parser.parse_args({PLAN_ARGS!r})
+assert args.func(args) == 0
+t3 = time.perf_counter()
+assert args.func(args) == 0
+t4 = time.perf_counter()
+print(json.dumps({{'import_cli_parser': t1 - t0, 'import_planner_scipy_numba': t2 - t1,
+                  'first_plan': t3 - t2, 'second_plan': t4 - t3}}))
+'''
+_IMPORT_LINE = re.compile(r'^import time:\s+(\d+) \|\s+(\d+) \|( *)(\S+)')
 
 
-def _time(argv, repeat):
-    times = []
+def _run_time(argv):
+    """Return the wall time and the CPU time (user + system) of one process."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(argv, check=True, capture_output=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def _summary(runs):
+    wall = [w for w, _ in runs]
+    # CPU time is what a busy machine inflates least (waiting for a core is not counted)
+    return {'median_s': round(statistics.median(wall), 4), 'min_s': round(min(wall), 4),
+            'cpu_median_s': round(statistics.median(c for _, c in runs), 4), 'runs': len(runs)}
+
+
+def _time_interleaved(commands, repeat):
+    runs = {name: [] for name in commands}
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        subprocess.run(argv, check=True, capture_output=True)
-        times.append(time.perf_counter() - t0)
-    return {'median_s': round(statistics.median(times), 4), 'min_s': round(min(times), 4),
-            'runs': repeat}
+        for name, argv in commands.items():
+            runs[name].append(_run_time(argv))
+    return {name: _summary(r) for name, r in runs.items()}
+
+
+def _import_self_times(agwo, repeat):
+    """Return the median import time of an ``agwo plan`` process per top-level package."""
+    runs = []
+    for _ in range(repeat):
+        out = subprocess.run([sys.executable, '-X', 'importtime', agwo] + PLAN_ARGS,
+                             check=True, capture_output=True, text=True)
+        per = {}
+        for line in out.stderr.splitlines():
+            match = _IMPORT_LINE.match(line)
+            if match:
+                root = match[4].split('.')[0].lstrip('_') or match[4]
+                per[root] = per.get(root, 0.0) + int(match[1]) * 1e-6
+        runs.append(per)
+    names = {n for per in runs for n in per}
+    med = {n: statistics.median(per.get(n, 0.0) for per in runs) for n in names}
+    big = {n: round(v, 4) for n, v in sorted(med.items(), key=lambda kv: -kv[1]) if v >= 0.005}
+    big['(others, each < 5 ms)'] = round(sum(v for n, v in med.items() if v < 0.005), 4)
+    return {'self_s_by_package': big, 'total_s': round(sum(med.values()), 4)}
+
+
+def _stages(repeat):
+    runs = []
+    for _ in range(repeat):
+        out = subprocess.run([sys.executable, '-c', _STAGES], check=True, capture_output=True,
+                             text=True)
+        runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    med = {k: round(statistics.median(r[k] for r in runs), 4) for k in runs[0]}
+    med['numba_cache_load_and_first_calls'] = round(statistics.median(
+        r['first_plan'] - r['second_plan'] for r in runs), 4)
+    return med
 
 
 def main():
     """Run the measurements and print one JSON document."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--repeat', type=int, default=5, help='processes per number (5)')
+    parser.add_argument('--compare', metavar='BIN',
+                        help="also time this folder's agwo (another install), interleaved")
+    parser.add_argument('--no-breakdown', action='store_true',
+                        help='skip plan_breakdown (the import and stage times)')
     args = parser.parse_args()
+    load_start = [round(v, 2) for v in os.getloadavg()]
     agwo = str(BIN / 'agwo')
-    plan = [agwo, 'plan', '--seed', '1', '--quiet']
-    subprocess.run(plan, check=True, capture_output=True)       # warm the numba cache
-    doc = {
-        'python_startup': _time([sys.executable, '-c', 'pass'], args.repeat),
-        'import_agwo_planner': _time([sys.executable, '-c', 'import agwo_planner'],
-                                     args.repeat),
-        'agwo_help': _time([agwo, '--help'], args.repeat),
-        'agwo_plan_paper': _time(plan, args.repeat),
-        'load_average': [round(v, 2) for v in os.getloadavg()],
-        'target_s': 0.6,
+    subprocess.run([agwo] + PLAN_ARGS, check=True, capture_output=True)   # warm numba's cache
+    commands = {
+        'python_startup': [sys.executable, '-c', 'pass'],
+        'import_agwo_planner': [sys.executable, '-c', 'import agwo_planner'],
+        'agwo_help': [agwo, '--help'],
+        'agwo_plan_help': [agwo, 'plan', '--help'],
+        'agwo_plan_paper': [agwo] + PLAN_ARGS,
     }
+    if args.compare:
+        other = str(Path(args.compare) / 'agwo')
+        subprocess.run([other] + PLAN_ARGS, check=True, capture_output=True)
+        commands.update({'compare_agwo_help': [other, '--help'],
+                         'compare_agwo_plan_paper': [other] + PLAN_ARGS})
+    doc = _time_interleaved(commands, args.repeat)
+    if args.compare:
+        doc['compare_bin'] = args.compare
+    if not args.no_breakdown:
+        stages = _stages(args.repeat)
+        doc['plan_breakdown'] = {
+            'imports': _import_self_times(agwo, args.repeat),
+            'stages_s': stages,
+            # python + every import + numba's cached-kernel load + a warm plan
+            'sum_of_stages_plus_startup_s': round(
+                doc['python_startup']['median_s'] + stages['import_cli_parser']
+                + stages['import_planner_scipy_numba'] + stages['first_plan'], 4),
+        }
+    doc.update({
+        # numba imports coverage when it is installed (a test dependency, not a user's)
+        'coverage_installed': importlib.util.find_spec('coverage') is not None,
+        'load_average_start': load_start,
+        'load_average_end': [round(v, 2) for v in os.getloadavg()],
+        'target_s': TARGET_S,
+    })
     print(json.dumps(doc, indent=1))
 
 
