@@ -8,7 +8,10 @@ Each number is the median wall time of N fresh processes, the commands interleav
 of each per round, so that a change of load hits all alike); numba's on-disk cache is
 warm (one plan is run before timing); the plan is the paper scenario at its budget.
 ``--compare`` times the ``agwo`` of another install too (e.g. ``/work/main/.venv/bin``),
-interleaved with this one.
+interleaved with this one.  Python's bytecode cache is warm as well (as in any installed
+copy): the runs read and write it under ``--pycache`` (``PYTHONPYCACHEPREFIX``, so that no
+source tree is written to) with ``PYTHONDONTWRITEBYTECODE`` unset; without it, as in a shell
+that sets that variable, every run compiles agwo_planner from source (about 0.1 s more).
 
 ``plan_breakdown`` explains the plan's process time: the import time of its process
 (``python -X importtime``, each module's own time summed per top-level package, so the
@@ -28,14 +31,17 @@ import resource
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 BIN = Path(sys.executable).parent
 TARGET_S = 0.6
 PLAN_ARGS = ['plan', '--seed', '1', '--quiet']
+#: Environment of the timed processes (main() sets up the bytecode cache in it).
+ENV = dict(os.environ)
 
 # One process: import what `agwo plan` imports, then plan twice (first: numba's cache load).
-_STAGES = f'''
+_STAGES = f"""
 import json, time
 t0 = time.perf_counter()
 from agwo_planner.cli.main import build_parser
@@ -50,15 +56,19 @@ assert args.func(args) == 0
 t4 = time.perf_counter()
 print(json.dumps({{'import_cli_parser': t1 - t0, 'import_planner_scipy_numba': t2 - t1,
                   'first_plan': t3 - t2, 'second_plan': t4 - t3}}))
-'''
+"""
 _IMPORT_LINE = re.compile(r'^import time:\s+(\d+) \|\s+(\d+) \|( *)(\S+)')
+
+
+def _run(argv, **kwargs):
+    return subprocess.run(argv, check=True, capture_output=True, text=True, env=ENV, **kwargs)
 
 
 def _run_time(argv):
     """Return the wall time and the CPU time (user + system) of one process."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run(argv, check=True, capture_output=True)
+    _run(argv)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -83,8 +93,7 @@ def _import_self_times(agwo, repeat):
     """Return the median import time of an ``agwo plan`` process per top-level package."""
     runs = []
     for _ in range(repeat):
-        out = subprocess.run([sys.executable, '-X', 'importtime', agwo] + PLAN_ARGS,
-                             check=True, capture_output=True, text=True)
+        out = _run([sys.executable, '-X', 'importtime', agwo] + PLAN_ARGS)
         per = {}
         for line in out.stderr.splitlines():
             match = _IMPORT_LINE.match(line)
@@ -102,8 +111,7 @@ def _import_self_times(agwo, repeat):
 def _stages(repeat):
     runs = []
     for _ in range(repeat):
-        out = subprocess.run([sys.executable, '-c', _STAGES], check=True, capture_output=True,
-                             text=True)
+        out = _run([sys.executable, '-c', _STAGES])
         runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
     med = {k: round(statistics.median(r[k] for r in runs), 4) for k in runs[0]}
     med['numba_cache_load_and_first_calls'] = round(statistics.median(
@@ -119,10 +127,18 @@ def main():
                         help="also time this folder's agwo (another install), interleaved")
     parser.add_argument('--no-breakdown', action='store_true',
                         help='skip plan_breakdown (the import and stage times)')
+    parser.add_argument('--pycache', default=str(Path(tempfile.gettempdir())
+                                                 / 'agwo_bench_pycache'),
+                        help='bytecode cache folder of the runs (default: in the temp folder)')
+    parser.add_argument('--no-pycache', action='store_true',
+                        help='run with the environment as it is (no bytecode cache set up)')
     args = parser.parse_args()
+    if not args.no_pycache:
+        ENV.pop('PYTHONDONTWRITEBYTECODE', None)
+        ENV['PYTHONPYCACHEPREFIX'] = args.pycache
     load_start = [round(v, 2) for v in os.getloadavg()]
     agwo = str(BIN / 'agwo')
-    subprocess.run([agwo] + PLAN_ARGS, check=True, capture_output=True)   # warm numba's cache
+    _run([agwo] + PLAN_ARGS)                  # warm numba's cache (and the bytecode cache)
     commands = {
         'python_startup': [sys.executable, '-c', 'pass'],
         'import_agwo_planner': [sys.executable, '-c', 'import agwo_planner'],
@@ -132,9 +148,11 @@ def main():
     }
     if args.compare:
         other = str(Path(args.compare) / 'agwo')
-        subprocess.run([other] + PLAN_ARGS, check=True, capture_output=True)
+        _run([other] + PLAN_ARGS)
         commands.update({'compare_agwo_help': [other, '--help'],
                          'compare_agwo_plan_paper': [other] + PLAN_ARGS})
+    for argv in commands.values():
+        _run(argv)                             # every command's bytecode compiled once
     doc = _time_interleaved(commands, args.repeat)
     if args.compare:
         doc['compare_bin'] = args.compare
@@ -151,6 +169,8 @@ def main():
     doc.update({
         # numba imports coverage when it is installed (a test dependency, not a user's)
         'coverage_installed': importlib.util.find_spec('coverage') is not None,
+        'bytecode_cache': (None if args.no_pycache else args.pycache),
+        'PYTHONDONTWRITEBYTECODE': ENV.get('PYTHONDONTWRITEBYTECODE'),
         'load_average_start': load_start,
         'load_average_end': [round(v, 2) for v in os.getloadavg()],
         'target_s': TARGET_S,

@@ -17,7 +17,7 @@ HEAVY = ('numba', 'scipy', 'rasterio', 'pymavlink', 'matplotlib', 'pymap3d', 'rc
 #: Own modules that pull in the planner (numba, scipy): not for ``--help``.
 PLANNER = ('agwo_planner.mavlink.flight', 'agwo_planner.planning', 'agwo_planner.env')
 
-_HELPS = '''
+_HELPS = """
 import argparse, contextlib, io, json, sys
 from agwo_planner.cli.main import build_parser, main
 
@@ -36,7 +36,7 @@ for argv in list(commands(build_parser(), [])):
     added[' '.join(argv) or '(agwo)'] = sorted(now - before)
     before = now
 print(json.dumps({'added': added, 'codes': codes}))
-'''
+"""
 
 
 def _run(code):
