@@ -88,3 +88,23 @@ def test_plan_on_a_synthetic_scenario_imports_no_raster_plot_or_link_library():
     roots = ('rasterio', 'matplotlib', 'pymavlink', 'rclpy', 'agwo_planner.mavlink.flight')
     assert not _hits(doc['modules'], roots), _hits(doc['modules'], roots)
     assert 'numba' in doc['modules']         # the cost kernel did run (it is a numba kernel)
+
+
+def test_only_the_agwo_process_tunes_the_garbage_collector():
+    code = ('import contextlib, gc, io, json, sys\n'
+            'from agwo_planner.cli.main import main, PROCESS_GC_THRESHOLD\n'
+            'default = gc.get_threshold()\n'
+            'with contextlib.redirect_stdout(io.StringIO()):\n'
+            "    called = main(['--version'])\n"
+            '    after_call = (gc.get_threshold(), gc.get_freeze_count())\n'
+            "    sys.argv = ['agwo', '--version']\n"
+            '    own = main()\n'
+            "print(json.dumps({'default': default, 'call': [called, *after_call],\n"
+            "                  'own': [own, gc.get_threshold(), gc.get_freeze_count()],\n"
+            "                  'tuned': PROCESS_GC_THRESHOLD}))")
+    doc = _run(code)
+    # a caller passing argv (a test, a script) keeps its collector as it was
+    assert doc['call'] == [0, doc['default'], 0]
+    # the process's own command line: collected less often, and not again at exit
+    assert doc['own'][:2] == [0, doc['tuned']] and doc['own'][2] > 0
+    assert doc['tuned'][0] > doc['default'][0]

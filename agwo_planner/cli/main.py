@@ -18,6 +18,7 @@ reported as one line on stderr without a traceback.
 """
 
 import argparse
+import gc
 import importlib
 import os
 from pathlib import Path
@@ -36,6 +37,8 @@ SUBCOMMAND_MODULES = (
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
+#: Thresholds of the cyclic garbage collector in an ``agwo`` process (mypy's for its runs).
+PROCESS_GC_THRESHOLD = (200_000, 30, 30)
 #: A value such as ``-10.5,105.6,300`` or ``-5``: numbers (with commas), not an option.
 _NEGATIVE_VALUE = re.compile(r'^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(,[-+]?[\d.eE+-]*)*$')
 #: Data folder of a source checkout (``../shared/data`` next to the repository), searched
@@ -117,7 +120,9 @@ def main(argv=None):
     Parameters
     ----------
     argv : list of str, optional
-        Arguments without the program name; default ``sys.argv[1:]``.
+        Arguments without the program name; default ``sys.argv[1:]``: the command line
+        of the ``agwo`` process, which then also runs the cyclic garbage collector less
+        often and not at its exit (see :data:`PROCESS_GC_THRESHOLD`).
 
     Returns
     -------
@@ -125,6 +130,20 @@ def main(argv=None):
         0 on success, 1 on no safe path or a refused mission, 2 on bad input.
 
     """
+    if argv is not None:
+        return _run(argv)
+    # The imports of a plan (scipy, numba) create some 1e5 objects: with the default
+    # threshold (700) the collector runs ~300 times during them, and the interpreter's
+    # exit collects them all again (together ~0.3 s of a 1.3 s `agwo plan`).  Only the
+    # process's own run is tuned; callers passing ``argv`` (tests) keep their settings.
+    gc.set_threshold(*PROCESS_GC_THRESHOLD)
+    try:
+        return _run(None)
+    finally:
+        gc.freeze()         # exit: what is left is not traversed again (the OS frees it)
+
+
+def _run(argv):
     parser = build_parser()
     default_data_dirs()
     argv = join_negative_values(sys.argv[1:] if argv is None else list(argv))
