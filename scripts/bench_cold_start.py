@@ -42,20 +42,22 @@ ENV = dict(os.environ)
 
 # One process: import what `agwo plan` imports, then plan twice (first: numba's cache load).
 _STAGES = f"""
-import json, time
-t0 = time.perf_counter()
-from agwo_planner.cli.main import build_parser
+import gc, json, time
+marks = [(time.perf_counter(), time.process_time())]
+from agwo_planner.cli.main import build_parser, PROCESS_GC_THRESHOLD
+gc.set_threshold(*PROCESS_GC_THRESHOLD)             # as main() does in an agwo process
 parser = build_parser()
-t1 = time.perf_counter()
+marks.append((time.perf_counter(), time.process_time()))
 import agwo_planner.env.scenario, agwo_planner.planning.planner, scipy.interpolate
-t2 = time.perf_counter()
+marks.append((time.perf_counter(), time.process_time()))
 args = parser.parse_args({PLAN_ARGS!r})
 assert args.func(args) == 0
-t3 = time.perf_counter()
+marks.append((time.perf_counter(), time.process_time()))
 assert args.func(args) == 0
-t4 = time.perf_counter()
-print(json.dumps({{'import_cli_parser': t1 - t0, 'import_planner_scipy_numba': t2 - t1,
-                  'first_plan': t3 - t2, 'second_plan': t4 - t3}}))
+marks.append((time.perf_counter(), time.process_time()))
+names = ('import_cli_parser', 'import_planner_scipy_numba', 'first_plan', 'second_plan')
+print(json.dumps({{clock: {{n: marks[i + 1][c] - marks[i][c] for i, n in enumerate(names)}}
+                  for c, clock in enumerate(('wall_s', 'cpu_s'))}}))
 """
 _IMPORT_LINE = re.compile(r'^import time:\s+(\d+) \|\s+(\d+) \|( *)(\S+)')
 
@@ -109,14 +111,17 @@ def _import_self_times(agwo, repeat):
 
 
 def _stages(repeat):
-    runs = []
-    for _ in range(repeat):
-        out = _run([sys.executable, '-c', _STAGES])
-        runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
-    med = {k: round(statistics.median(r[k] for r in runs), 4) for k in runs[0]}
-    med['numba_cache_load_and_first_calls'] = round(statistics.median(
-        r['first_plan'] - r['second_plan'] for r in runs), 4)
-    return med
+    """Return the median wall and CPU time of each stage of one plan process."""
+    runs = [json.loads(_run([sys.executable, '-c', _STAGES]).stdout.strip().splitlines()[-1])
+            for _ in range(repeat)]
+    doc = {}
+    for clock in ('wall_s', 'cpu_s'):
+        med = {k: round(statistics.median(r[clock][k] for r in runs), 4)
+               for k in runs[0][clock]}
+        med['numba_cache_load_and_first_calls'] = round(statistics.median(
+            r[clock]['first_plan'] - r[clock]['second_plan'] for r in runs), 4)
+        doc[clock] = med
+    return doc
 
 
 def main():
@@ -160,11 +165,13 @@ def main():
         stages = _stages(args.repeat)
         doc['plan_breakdown'] = {
             'imports': _import_self_times(agwo, args.repeat),
-            'stages_s': stages,
-            # python + every import + numba's cached-kernel load + a warm plan
-            'sum_of_stages_plus_startup_s': round(
-                doc['python_startup']['median_s'] + stages['import_cli_parser']
-                + stages['import_planner_scipy_numba'] + stages['first_plan'], 4),
+            'stages': stages,
+            # python + every import + numba's cached-kernel load + a warm plan (CPU time)
+            'startup_plus_stages_cpu_s': round(
+                doc['python_startup']['cpu_median_s'] + sum(
+                    stages['cpu_s'][k] for k in ('import_cli_parser',
+                                                 'import_planner_scipy_numba', 'first_plan')),
+                4),
         }
     doc.update({
         # numba imports coverage when it is installed (a test dependency, not a user's)
