@@ -40,6 +40,7 @@ import json
 import os
 import time
 
+from agwo_planner.bench.planning import OLD_DEFAULT
 from agwo_planner.env.model import Environment, Grid
 from agwo_planner.env.scenario import load_scenario, packaged_scenario_path
 from agwo_planner.planning.cost import PathCost
@@ -56,9 +57,13 @@ _PRODUCT = ('algorithm', 'preset', 'encoding', 'seeding', 'polish', 'polish_nfev
 
 
 def _configs(scenario, new_options):
-    old = PlannerConfig.from_dict(dict(scenario.planner_options)).replace(seeding='none')
+    # the scenario's budget, limits and weights for both; the packaged scenarios name no
+    # algorithm any more, so the old default is spelled out: agwo3 corrected, unseeded
+    base = PlannerConfig.from_dict(dict(scenario.planner_options))
+    old = base.replace(algorithm=OLD_DEFAULT.algorithm, preset=OLD_DEFAULT.preset,
+                       seeding=OLD_DEFAULT.seeding, encoding='stations')
     defaults = PlannerConfig()
-    new = old.replace(**{name: getattr(defaults, name) for name in _PRODUCT})
+    new = base.replace(**{name: getattr(defaults, name) for name in _PRODUCT})
     return old, new.replace(**new_options)
 
 
