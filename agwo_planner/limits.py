@@ -45,7 +45,9 @@ mission items              65 535               :func:`check_mission_items` (the
                                                 MAVLink ``MISSION_COUNT`` field)
 =========================  ===================  ======================================
 
-The ROS nodes call :func:`check_plan_request` before starting a plan and get a Path
+:func:`agwo_planner.planning.planner.plan` calls :func:`check_plan_request` before any
+work (so the CLI, the nodes and library callers alike; the planner node reports a refusal
+as ``INVALID_PARAMETERS`` with the limit's message) and the nodes get a Path
 of at most :data:`MAX_PATH_POSES` poses from the planner (``sample_spline`` widens
 its spacing to stay under the cap; the verification still checks the legs between
 poses at half a terrain cell).

@@ -287,6 +287,10 @@ def test_plan_request_limits():
         limits.check_plan_request(env, (100.0, 100.0, 50.0), (1900.0, 1900.0, 9e6), config)
     with pytest.raises(ValueError, match='goal must be 3 finite numbers'):
         limits.check_plan_request(env, (100.0, 100.0, 50.0), (1900.0, 1900.0, 2e7), config)
+    # plan() itself refuses it before any work, for every caller (CLI, nodes, library)
+    from agwo_planner.planning.planner import plan
+    with pytest.raises(ValueError, match='verification samples'):
+        plan(env, (100.0, 100.0, 50.0), (1900.0, 1900.0, 9e6), config)
     # a ceiling bounds the altitude band, and so the path
     limits.check_plan_request(env, (100.0, 100.0, 50.0), (1900.0, 1900.0, 9e6),
                               config.replace(ceiling_m=1000.0))

@@ -3,11 +3,13 @@
 """``agwo ros-demo``: the node in-process on the paper scenario, and a ROS-free ``agwo``."""
 
 import json
+import math
 import re
 import subprocess
 import sys
 
 from agwo_planner.cli.main import main
+from agwo_planner.planning.planner import PlannerConfig
 import pytest
 
 
@@ -25,7 +27,10 @@ def test_ros_demo_prints_the_received_path_and_status(source, capsys):
     assert 'last pose  (21000.0, 10000.0, 2000.0)' in out
     status = json.loads(out.split('status: ', 1)[1].splitlines()[0])
     assert status['state'] == 'succeeded' and status['code'] == 'OK'
-    assert status['nit'] == 80 and status['seed'] == 2 and status['cost'] > 21.0
+    # route seeding (the default): the search runs seeded_iter_share of --iters, then the polish
+    seeded_iters = math.ceil(PlannerConfig().seeded_iter_share * 80)
+    assert seeded_iters == 16
+    assert status['nit'] == seeded_iters and status['seed'] == 2 and status['cost'] > 21.0
 
 
 def test_ros_demo_rejects_bad_options(capsys):

@@ -184,3 +184,19 @@ def test_status_names_the_goal_id_and_the_nav2_code():
     assert back['map_mode'] == 'occupancy' and back['goal'] == [85.0, 85.0, 5.0]
     idle = pj.status_record(JobState.IDLE, '', 'waiting', stamp=0.0)
     assert idle['code'] == '' and idle['nav2_error_code'] is None and idle['goal_id'] is None
+
+
+def test_a_plan_over_a_stated_limit_is_refused_before_any_search():
+    # 100 x 5000 x 64 samples passes the config's own work check (4.8e7 < 5e7); eight
+    # no-fly zones of the map double the work, which plan() refuses before searching
+    # (time_budget_s 0: no budget, which would otherwise bound the work instead)
+    zones = {'no_fly.x': [5.0 + 10.0 * k for k in range(8)], 'no_fly.y': [95.0] * 8,
+             'no_fly.radius': [1.0] * 8}
+    outcome = _run(_request(params={'pop_size': 100, 'max_iter': 5000, 'time_budget_s': 0.0,
+                                    **zones}))
+    result = outcome.result
+    assert result.code is Code.INVALID_PARAMETERS and not result.success
+    assert result.reason.startswith('plan refused: ') and 'sample evaluations' in result.reason
+    assert result.nfev == 0 and result.runtime_s < 5.0 and outcome.points is None
+    fewer = {key: value[:1] for key, value in zones.items()}
+    assert _run(_request(params={'pop_size': 8, 'max_iter': 20, **fewer})).result.success

@@ -18,8 +18,9 @@ import time
 from typing import Optional
 
 from agwo_planner.codes import Code
-from agwo_planner.limits import (check_planner_budget, MAX_BATCH_POINTS, MAX_PLAN_WORK,
-                                 MAX_SEARCH_SAMPLES, plan_work, WORK_FREE_TIME_BUDGET_S)
+from agwo_planner.limits import (check_plan_request, check_planner_budget, MAX_BATCH_POINTS,
+                                 MAX_PLAN_WORK, MAX_SEARCH_SAMPLES, plan_work,
+                                 WORK_FREE_TIME_BUDGET_S)
 from agwo_planner.optim.base import check_int, run, STATUS_CANCELLED
 from agwo_planner.optim.registry import canonical_name, make_optimizer, REGISTRY
 from agwo_planner.planning.cost import (CostWeights, FUEL, LENGTH, Limits, PathCost, PENALTY,
@@ -473,7 +474,9 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
     Raises
     ------
     ValueError
-        If ``config`` is not a :class:`PlannerConfig`.
+        If ``config`` is not a :class:`PlannerConfig`, or the request exceeds a stated
+        limit (:func:`agwo_planner.limits.check_plan_request`: grid, threats, search work
+        with this map's threats, verification samples), checked before any work starts.
 
     """
     t0 = time.perf_counter()
@@ -498,6 +501,7 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
                            t0, **base)
     start = np.asarray(start, dtype=float).reshape(3)
     goal = np.asarray(goal, dtype=float).reshape(3)
+    check_plan_request(env, start, goal, config)     # every caller: CLI, nodes, library
     if math.hypot(*(goal[:2] - start[:2])) < env.terrain.cell_size:
         return _failed(INVALID_PATH, 'start and goal are less than one terrain cell apart '
                        'horizontally; nothing to plan', None, t0, **base)

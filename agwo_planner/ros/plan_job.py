@@ -503,8 +503,11 @@ def execute(request, cache, cancelled, *, callback=None,
                                still_safe=True, **common)
         if replanning is not None:
             replanning(report.reason)
-    result = plan(env, start, goal, config, stop_event=cancelled,
-                  warm_start=request.warm_start, callback=callback)
+    try:
+        result = plan(env, start, goal, config, stop_event=cancelled,
+                      warm_start=request.warm_start, callback=callback)
+    except ValueError as exc:       # a stated limit (limits.check_plan_request), before work
+        return _failure(Code.INVALID_PARAMETERS, f'plan refused: {exc}', t0, **common)
     if not (result.success and len(result.path) >= 2) or cancelled.is_set():
         return PlanOutcome(result=result, **common)
     points, problem = publishable_points(env, result, config, settings)
