@@ -2,6 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """Encoding, vectorized cost, dense verification and the planner facade."""
 
+import dataclasses
 import math
 import threading
 
@@ -263,6 +264,41 @@ def test_stop_event_and_time_budget():
     timed = plan(env, START, GOAL, FAST.replace(max_iter=100000, time_budget_s=0.3))
     assert timed.runtime_s < 1.0
     assert timed.success or timed.code in ('TIMEOUT', 'TERRAIN_CLEARANCE')
+
+
+def test_time_budget_covers_verification(monkeypatch):
+    from agwo_planner.planning import planner as planner_module
+
+    env = ridge_env()
+    clock = {'offset': 0.0}
+    real_clock = planner_module.time.perf_counter
+
+    class Clock:
+        @staticmethod
+        def perf_counter():
+            return real_clock() + clock['offset']
+
+    checked = []
+
+    def slow_refusing_verifier(env, dense, **kwargs):
+        checked.append(len(dense))
+        clock['offset'] += 10.0                       # each verification 'takes' 10 s
+        report = verify_path(env, dense, **kwargs)
+        return dataclasses.replace(report, ok=False, code='TERRAIN_CLEARANCE',
+                                   reason='refused by the test verifier')
+
+    monkeypatch.setattr(planner_module, 'time', Clock)
+    monkeypatch.setattr(planner_module, 'verify_path', slow_refusing_verifier)
+    config = FAST.replace(time_budget_s=15.0, candidates_to_verify=8, polish='off')
+    result = plan(env, START, GOAL, config)
+    # the first candidate is always checked; the second starts past the budget: none after it
+    assert not result.success and result.code == 'TIMEOUT' and len(result.path) == 0
+    assert len(checked) == 2 and 'while verifying candidates (2 of ' in result.reason
+    assert 'refused by the test verifier' in result.reason
+    clock['offset'] = 0.0
+    checked.clear()
+    unbounded = plan(env, START, GOAL, config.replace(time_budget_s=None, repair_rounds=0))
+    assert unbounded.code == 'TERRAIN_CLEARANCE' and len(checked) == 8
 
 
 def test_config_validation_names_the_field():

@@ -614,8 +614,7 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
             budget = config.polish_nfev
             if config.max_nfev is not None:
                 budget = min(budget, config.max_nfev - nfev)
-            if budget > 0 and (config.time_budget_s is None
-                               or time.perf_counter() - t0 < config.time_budget_s):
+            if budget > 0 and not _spent(config.time_budget_s, t0):
                 x_polished, f_polished, used = polish(cost, archive.x[0], budget,
                                                       method=method, rng=rng)
                 nfev += used
@@ -623,7 +622,13 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
                 if f_polished < archive.f[0]:
                     candidates = np.vstack([x_polished[None], archive.x])
         best = None
-        for x in candidates:
+        out_of_time = False
+        for k, x in enumerate(candidates):
+            # the budget covers verification too: after the first candidate, stop checking
+            # more once it is spent (or the plan is cancelled); nothing unverified is returned
+            if k and (stop_event.is_set() or _spent(config.time_budget_s, t0)):
+                out_of_time = not stop_event.is_set()
+                break
             knots = encoding.decode(x[None])[0]
             dense = sample_spline(knots, 0.5 * env.terrain.cell_size)
             report = verify_path(env, dense, d_t_min=config.d_t_min, limits=config.limits,
@@ -643,6 +648,13 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
                 time.perf_counter() - t0, history=np.array(history),
                 verification=_verification_stats(report, round_index),
                 polish_nfev=polish_nfev, **base)
+        if out_of_time:
+            return _failed(TIMEOUT, f'time budget of {config.time_budget_s} s exhausted while '
+                           f'verifying candidates ({k} of {len(candidates)} checked, none '
+                           f'safe; the last: {report.reason})', report.where, t0, nit=nit,
+                           nfev=nfev, history=np.array(history),
+                           min_clearance_m=report.min_clearance_m,
+                           verification=_verification_stats(report, round_index), **base)
         samples, margin = samples * 2, margin * 2 + config.d_t_min
         if stop_event.is_set():
             return _failed(CANCELLED, 'plan cancelled', None, t0, nit=nit, nfev=nfev,
@@ -656,6 +668,11 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
                    f'{report.reason}', report.where, t0, nit=nit, nfev=nfev,
                    history=np.array(history), min_clearance_m=report.min_clearance_m,
                    verification=_verification_stats(report, rounds - 1), **base)
+
+
+def _spent(budget_s, t0):
+    """Return True when a time budget (None: no budget) started at ``t0`` is spent."""
+    return budget_s is not None and time.perf_counter() - t0 >= budget_s
 
 
 def _stall_stop(k, tol, min_nit, callback):
