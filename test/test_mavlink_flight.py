@@ -223,6 +223,26 @@ def test_takeoff_landing_and_rtl_parts():
     assert high.ok, high.reason
 
 
+def test_rtl_near_home_is_refused_where_a_return_cone_could_lower_it():
+    m = _model(_world_with_low_zone())
+    home = (100.0, 300.0, 0.0)
+    # ends 300 m from home at 40 m: RTL at 200 m needs a climb, and a cone of slope 0.5
+    # reaches 400 m out, so the return could be lower than verified
+    near = np.array([[100.0, 100.0, 40.0], [400.0, 100.0, 40.0], [400.0, 300.0, 40.0]])
+    rtl = verify_flight(m, home=home, takeoff_z=40.0, waypoints=near, end='rtl',
+                        rtl_alt_m=200.0, max_probability=1.0)
+    assert not rtl.ok and rtl.reason.startswith('rtl cone: RTL would start 300 m from home, '
+                                                'within 400 m'), rtl.reason
+    # no climb needed (already above the RTL altitude): no cone can lower it
+    high = verify_flight(m, home=home, takeoff_z=40.0, waypoints=near, end='rtl',
+                         rtl_alt_m=30.0, max_probability=1.0)
+    assert 'rtl cone' not in [g.name for g in high.legs]
+    # beyond the cone's reach (the loop above ends 800 m out): verified as before
+    far = np.vstack([near[:2], [[900.0, 100.0, 60.0], [900.0, 300.0, 60.0]]])
+    assert verify_flight(m, home=home, takeoff_z=40.0, waypoints=far, end='rtl',
+                         rtl_alt_m=200.0, max_probability=1.0).ok
+
+
 def _world_with_low_zone():
     dem = Grid(np.zeros((41, 41)), 0.0, 0.0, 25.0, 25.0)
     return Environment.from_dem(dem, no_fly=(NoFlyZone(500.0, 300.0, 50.0, 0.0, 150.0),))

@@ -61,7 +61,8 @@ class LegReport:
     ----------
     name : str
         ``takeoff``, ``first leg``, ``mission``, ``return``, ``landing``, ``rtl climb``,
-        ``rtl leg``, ``rtl descent`` or ``hold``.
+        ``rtl leg``, ``rtl descent``, ``rtl cone`` (a refusal: see
+        :func:`verify_flight`) or ``hold``.
     ok : bool
         True when the part passed every check.
     reason : str
@@ -534,7 +535,8 @@ def verify_flight(model, *, home, takeoff_z, waypoints, end, return_waypoints=No
         The planned segment's waypoints ``(k, 3)``, flown in order.
     end : str
         ``'none'`` (hold at the last waypoint), ``'land'`` (land there), ``'rtl'``
-        (return at the RTL altitude and land at home) or ``'return'`` (fly
+        (return at the RTL altitude and land at home; refused where an RTL cone could
+        lower that altitude, see :data:`RTL_MIN_CONE_SLOPE`) or ``'return'`` (fly
         ``return_waypoints`` and land at the last one).
     return_waypoints : array_like, optional
         The verified return segment ``(r, 3)`` (``end='return'``).
@@ -589,6 +591,9 @@ def verify_flight(model, *, home, takeoff_z, waypoints, end, return_waypoints=No
         if rtl_alt_m is None:
             raise ValueError("end 'rtl' needs rtl_alt_m (the return altitude above home)")
         z_rtl = rtl_altitude(hz, rtl_alt_m, last[2])
+        cone = _rtl_cone_refusal(last, (hx, hy, hz), z_rtl)
+        if cone is not None:
+            legs.append(cone)
         if z_rtl - last[2] > _MIN_LEG_M:
             legs.append(model.check_column(last[0], last[1], last[2], z_rtl,
                                            name='rtl climb', **kw))
@@ -599,6 +604,33 @@ def verify_flight(model, *, home, takeoff_z, waypoints, end, return_waypoints=No
     else:
         raise ValueError(f"end must be 'none', 'land', 'rtl' or 'return', got {end!r}")
     return FlightReport(all(leg.ok for leg in legs), tuple(legs))
+
+
+#: The shallowest RTL cone slope ArduPilot applies (``RTL_CONE_SLOPE`` below it is off).
+RTL_MIN_CONE_SLOPE = 0.5
+
+
+def _rtl_cone_refusal(last, home, z_rtl):
+    """
+    Return a failed ``rtl cone`` leg when a return cone could lower the verified RTL altitude.
+
+    ArduPilot's ``RTL_CONE_SLOPE`` (default 3) caps the climb at the distance to home times
+    the slope, and PX4's cone (``RTL_CONE_ANG``) does the like: then the vehicle returns
+    somewhere between its altitude and the RTL altitude, which is not what was verified.
+    That can happen only when RTL needs a climb and starts within
+    ``(RTL altitude above home) / RTL_MIN_CONE_SLOPE`` of home; there the end is refused.
+    """
+    hx, hy, hz = home
+    distance = math.hypot(last[0] - hx, last[1] - hy)
+    radius = (z_rtl - hz) / RTL_MIN_CONE_SLOPE
+    if z_rtl - last[2] <= _MIN_LEG_M or distance >= radius:
+        return None
+    return LegReport('rtl cone', False,
+                     f'RTL would start {distance:.0f} m from home, within {radius:.0f} m (the '
+                     f'RTL altitude {z_rtl - hz:.0f} m above home / the shallowest cone slope '
+                     f'{RTL_MIN_CONE_SLOPE:g}): an RTL cone (ArduPilot RTL_CONE_SLOPE, PX4 '
+                     'RTL_CONE_ANG) may return below the verified altitude; use end return or '
+                     'land', (tuple(float(v) for v in last), (hx, hy, float(z_rtl))))
 
 
 def _landing(model, point, kw):
