@@ -448,6 +448,8 @@ def run_plan(args):
         check_output_dir(args.plot, '--plot')
     env, start, goal, options, source = load_problem(args)
     config = PlannerConfig.from_dict(options)
+    # plan() checks this too, but after its end-point codes: here absurd inputs are bad
+    # input (exit 2) before they could become a GOAL_OUTSIDE_MAP (exit 1)
     check_plan_request(env, start, goal, config)
     result = plan(env, start, goal, config)
     if not args.quiet:
