@@ -12,6 +12,7 @@ otherwise the failure is returned with its reason and location.
 """
 
 from dataclasses import asdict, dataclass, field, fields
+import functools
 import math
 import threading
 import time
@@ -560,17 +561,17 @@ def plan(env, start, goal, config=PlannerConfig(), *, stop_event=None, warm_star
     for round_index in range(rounds):
         # seeded: at least one cell of guard, covering the whole radius and every chord of
         # a candidate longer than the guard was sized for (unseeded: as before, bit for bit)
-        cost = PathCost(env, encoding, config.weights, config.d_t_min, config.d_t_max,
-                        n_samples=samples, search_margin_m=margin, limits=config.limits,
-                        min_guard_m=env.terrain.cell_size if seeded else 0.0,
-                        max_guard_m=max_guard, length_m=guard_length, cover=seeded)
+        search_cost = functools.partial(
+            PathCost, env, encoding, config.weights, config.d_t_min, config.d_t_max,
+            n_samples=samples, search_margin_m=margin, limits=config.limits,
+            min_guard_m=env.terrain.cell_size if seeded else 0.0, length_m=guard_length,
+            cover=seeded)
+        cost = search_cost(max_guard_m=max_guard)
         if seeded and round_index == 0 and not cost.polyline_clear(route.routes[0]):
             # the best corridor is narrower than the guard (one cell wide): guard each
             # sample's own cell only, with chords checked every half cell
             max_guard = 0.0
-            cost = PathCost(env, encoding, config.weights, config.d_t_min, config.d_t_max,
-                            n_samples=samples, search_margin_m=margin, limits=config.limits,
-                            max_guard_m=max_guard, length_m=guard_length, cover=True)
+            cost = search_cost(max_guard_m=max_guard)
         remaining = None
         if config.time_budget_s is not None:
             remaining = config.time_budget_s - (time.perf_counter() - t0)
