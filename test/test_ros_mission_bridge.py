@@ -74,6 +74,7 @@ class Harness:
         self.closing = False
         self.executors, self.threads = [], []
         self.client = rclpy.create_node('bridge_tester', context=context)
+        self.service_clients = {}             # (type, name) -> rclpy client, see _service()
         self.statuses, self.diagnostics = [], []
         c = self.client
         c.create_subscription(String, STATUS, self._on_status, DEEP_LATCHED)
@@ -157,32 +158,34 @@ class Harness:
         assert wait_for(lambda: any(t >= after and match(s) for t, s in self.statuses), 5.0)
         return next(t for t, s in self.statuses if t >= after and match(s))
 
+    def _service(self, srv_type, name, timeout):
+        # one client per service for the whole test: a new client per call has to be
+        # discovered anew each time, which under load can take more than the timeout
+        client = self.service_clients.get((srv_type, name))
+        if client is None:
+            client = self.client.create_client(srv_type, name)
+            self.service_clients[(srv_type, name)] = client
+        assert client.wait_for_service(timeout_sec=timeout), f'{name} not available'
+        return client
+
     def call(self, name, timeout=5.0):
-        client = self.client.create_client(Trigger, name)
-        try:
-            assert client.wait_for_service(timeout_sec=timeout), f'{name} not available'
-            done = threading.Event()
-            t0 = time.monotonic()
-            future = client.call_async(Trigger.Request())
-            future.add_done_callback(lambda _: done.set())
-            assert done.wait(timeout), f'{name} did not answer'
-            return future.result(), time.monotonic() - t0
-        finally:
-            self.client.destroy_client(client)
+        client = self._service(Trigger, name, timeout)
+        done = threading.Event()
+        t0 = time.monotonic()
+        future = client.call_async(Trigger.Request())
+        future.add_done_callback(lambda _: done.set())
+        assert done.wait(timeout), f'{name} did not answer'
+        return future.result(), time.monotonic() - t0
 
     def set_remote(self, name, value):
-        client = self.client.create_client(SetParameters, f'/{NODE_NAME}/set_parameters')
-        try:
-            assert client.wait_for_service(timeout_sec=5.0)
-            request = SetParameters.Request(
-                parameters=[Parameter(name, value=value).to_parameter_msg()])
-            done = threading.Event()
-            future = client.call_async(request)
-            future.add_done_callback(lambda _: done.set())
-            assert done.wait(5.0)
-            return future.result().results[0]
-        finally:
-            self.client.destroy_client(client)
+        client = self._service(SetParameters, f'/{NODE_NAME}/set_parameters', 5.0)
+        request = SetParameters.Request(
+            parameters=[Parameter(name, value=value).to_parameter_msg()])
+        done = threading.Event()
+        future = client.call_async(request)
+        future.add_done_callback(lambda _: done.set())
+        assert done.wait(5.0)
+        return future.result().results[0]
 
     def close(self):
         self.closing = True

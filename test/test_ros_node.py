@@ -99,6 +99,7 @@ class Harness:
         self.closing = False
         self.executors, self.threads = [], []
         self.client = rclpy.create_node('tester', context=context)
+        self.service_clients = {}             # (type, name) -> rclpy client, see call()
         self.paths, self.statuses, self.diagnostics, self.markers = [], [], [], []
         self.status_changed = threading.Condition()
         self.all_diagnostics = []
@@ -193,17 +194,19 @@ class Harness:
         return found[0]
 
     def call(self, srv_type, name, request, timeout=5.0):
-        client = self.client.create_client(srv_type, name)
-        try:
-            assert client.wait_for_service(timeout_sec=timeout), f'{name} not available'
-            done = threading.Event()
-            t0 = time.monotonic()
-            future = client.call_async(request)
-            future.add_done_callback(lambda _: done.set())
-            assert done.wait(timeout), f'{name} did not answer'
-            return future.result(), time.monotonic() - t0
-        finally:
-            self.client.destroy_client(client)
+        # one client per service for the whole test: a new client per call has to be
+        # discovered anew each time, which under load took more than the timeout
+        client = self.service_clients.get((srv_type, name))
+        if client is None:
+            client = self.client.create_client(srv_type, name)
+            self.service_clients[(srv_type, name)] = client
+        assert client.wait_for_service(timeout_sec=timeout), f'{name} not available'
+        done = threading.Event()
+        t0 = time.monotonic()
+        future = client.call_async(request)
+        future.add_done_callback(lambda _: done.set())
+        assert done.wait(timeout), f'{name} did not answer'
+        return future.result(), time.monotonic() - t0
 
     def close(self):
         self.closing = True
