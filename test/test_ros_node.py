@@ -676,6 +676,9 @@ def test_every_status_reaches_a_subscriber_and_a_late_joiner_gets_the_history(ro
     node = ros.start_planner(SLOW)
     ros.publish_map(_map_msg(_hill_heights()))
     assert wait_for(lambda: node.inputs['map'], 5.0)
+    # the 'idle' of the activation is latched and may arrive after the map: wait for it, so
+    # that only this test's goals follow `since`
+    ros.wait_status(lambda s: s['state'] == 'idle')
     since = len(ros.statuses)
     ros.send_goal(900.0, 100.0)
     ros.wait_status(lambda s: s['state'] == 'planning' and s['goal_id'] == 1, since=since)

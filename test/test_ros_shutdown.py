@@ -1,6 +1,6 @@
 # Copyright 2026 agwo_planner contributors
 # SPDX-License-Identifier: Apache-2.0
-"""SIGINT on ``planner_node`` run as a process, while it plans, ends it cleanly with exit 0."""
+"""SIGINT or SIGTERM on ``planner_node`` run as a process, while it plans: a clean exit 0."""
 
 import json
 import os
@@ -11,10 +11,12 @@ import sys
 import threading
 import time
 
+from bridge_world import wait_for
 import domain_coordinator
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import OccupancyGrid
 import numpy as np
+import pytest
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
@@ -35,7 +37,8 @@ def _map():
     return msg
 
 
-def test_sigint_while_planning_exits_zero_without_hanging_threads():
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_a_stop_signal_while_planning_exits_zero_without_hanging_threads(signum):
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     with domain_coordinator.domain_id() as domain:
         env['ROS_DOMAIN_ID'] = str(domain)
@@ -76,13 +79,13 @@ def test_sigint_while_planning_exits_zero_without_hanging_threads():
             assert states[-1] == 'planning', states
             time.sleep(0.3)
             t0 = time.monotonic()
-            proc.send_signal(signal.SIGINT)
+            proc.send_signal(signum)
             try:
                 out, err = proc.communicate(timeout=15.0)
             except subprocess.TimeoutExpired:
                 proc.kill()
                 out, err = proc.communicate()
-                raise AssertionError(f'planner_node hangs after SIGINT:\n{err}')
+                raise AssertionError(f'planner_node hangs after {signum.name}:\n{err}')
             elapsed = time.monotonic() - t0
         finally:
             if proc.poll() is None:
@@ -98,4 +101,34 @@ def test_sigint_while_planning_exits_zero_without_hanging_threads():
                 'Failed to publish'):
         assert bad not in err, err
     assert elapsed < 5.0
-    print(f'\nSIGINT -> exit 0 in {elapsed * 1e3:.0f} ms while planning')
+    print(f'\n{signum.name} -> exit 0 in {elapsed * 1e3:.0f} ms while planning')
+
+
+@pytest.mark.parametrize('node_class', ['PlannerNode', 'MissionBridgeNode'])
+def test_a_destroyed_node_leaves_the_graph_while_python_still_holds_it(node_class):
+    # rclpy 7.1 kept a destroyed lifecycle node and its ~/change_state in the graph until
+    # the object was garbage-collected; a restarted node of the same name then shared it
+    from agwo_planner.ros.mission_bridge_node import MissionBridgeNode
+    from agwo_planner.ros.planner_node import PlannerNode
+
+    classes = {'PlannerNode': PlannerNode, 'MissionBridgeNode': MissionBridgeNode}
+    with domain_coordinator.domain_id() as domain:
+        context = Context()
+        rclpy.init(context=context, domain_id=domain)
+        probe = rclpy.create_node('graph_probe', context=context)
+        node = classes[node_class](context=context)
+        name = node.get_fully_qualified_name()
+
+        def in_graph():
+            services = {n for n, _ in probe.get_service_names_and_types()}
+            return name in probe.get_fully_qualified_node_names(), \
+                f'{name}/change_state' in services
+
+        try:
+            assert wait_for(lambda: in_graph() == (True, True), 10.0), in_graph()
+            node.destroy_node()
+            assert wait_for(lambda: in_graph() == (False, False), 10.0), in_graph()
+            assert node is not None              # still referenced: not collected
+        finally:
+            probe.destroy_node()
+            rclpy.shutdown(context=context)

@@ -66,13 +66,13 @@ from agwo_planner.ros.conversions import (diagnostic_status, image_to_array,
 from agwo_planner.ros.jobs import DONE, JobRunner
 from agwo_planner.ros.params import (descriptor, parameter_values,
                                      planner_options_to_parameters, validation_result)
-from agwo_planner.ros.runtime import spin_until_shutdown
+from agwo_planner.ros.runtime import ManagedNode, spin_until_shutdown
 from agwo_planner.ros.terrain_input import (raster_source, scenario_source, TerrainCache,
                                             TerrainStore)
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
@@ -123,7 +123,7 @@ class _Request:
         self.last_progress = (None, 0.0)
 
 
-class MissionBridgeNode(LifecycleNode):
+class MissionBridgeNode(ManagedNode):
     """
     Verified nav_msgs/Path in, MAVLink mission out (see the module docstring).
 

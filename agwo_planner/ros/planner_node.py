@@ -72,7 +72,7 @@ from agwo_planner.ros.params import (declare_parameters, parameter_values,
                                      SPECS, validation_result)
 from agwo_planner.ros.plan_job import (Candidate, execute, Goal, judge, PlanOutcome,
                                        PlanRequest, StartInput, status_record)
-from agwo_planner.ros.runtime import spin_until_shutdown
+from agwo_planner.ros.runtime import ManagedNode, spin_until_shutdown
 from agwo_planner.ros.terrain_input import (raster_source, scenario_source, TerrainCache,
                                             TerrainStore)
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -81,7 +81,7 @@ from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from nav_msgs.srv import GetPlan
 import numpy as np
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
                        ReliabilityPolicy)
@@ -163,7 +163,7 @@ class _Progress:
             os.sched_yield()
 
 
-class PlannerNode(LifecycleNode):
+class PlannerNode(ManagedNode):
     """
     Managed planner node: map and goal in, verified nav_msgs/Path out.
 
