@@ -512,7 +512,12 @@ class FuzzRun:
                   or any(s['code'] == 'INVALID_MAP' for _, s in self.statuses[count:]), 2.0)
         else:
             _poll(lambda: node.start_input is not None and _same(node.start_input.xyz, msg), 2.0)
-        self._idle(timeout)
+        if not self._idle(timeout):
+            runner = node._runner
+            raise AssertionError(
+                f'{label}: the node is still busy {timeout} s later (current job '
+                f'{runner.current}, events pending {runner.pending}, re-wakes '
+                f'{runner.rewakes}, threads {[t.name for t in threading.enumerate()]})')
         # every Path of a success is checked before the next message can change the map
         self._wait(lambda: len(self.paths) >= self._published(), 2.0)
 

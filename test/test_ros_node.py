@@ -700,6 +700,25 @@ def test_every_status_reaches_a_subscriber_and_a_late_joiner_gets_the_history(ro
     assert [(s['state'], s['goal_id']) for s in late[-4:]] == seen
 
 
+def test_a_lost_wakeup_still_delivers_the_plan_within_a_timer_period(ros):
+    node = ros.start_planner()
+    ros.publish_map(_map_msg(_hill_heights()))
+    assert wait_for(lambda: node.inputs['map'], 5.0)
+    wake = node._runner._wake
+
+    def lossy_wake():                          # every wakeup from a worker thread is lost
+        if not threading.current_thread().name.startswith('agwo_plan'):
+            wake()
+
+    node._runner._wake = lossy_wake
+    since = len(ros.statuses)
+    ros.send_goal(*GOAL)
+    timeout = FAST['time_budget_s'] + 3 * node.settings.diagnostics_period_s
+    status = ros.wait_status(lambda s: s['state'] == 'succeeded', since=since, timeout=timeout)
+    assert status['goal_id'] == 1 and wait_for(lambda: ros.paths, 2.0)
+    assert node.statistics['rewakes'] >= 1 and not node.busy
+
+
 def test_diagnostics_return_to_ok_after_a_rejected_goal_and_a_good_plan(ros):
     node = ros.start_planner()
     ros.publish_map(_map_msg(_hill_heights()))

@@ -4,6 +4,7 @@
 
 import json
 import threading
+import time
 
 from agwo_planner.codes import Code, JobState, nav2_code
 from agwo_planner.env.model import GaussianPeak, Grid
@@ -216,6 +217,20 @@ def test_posts_and_errors_reach_the_executor_side():
     assert [e.kind for e in events] == ['progress', DONE]
     assert events[1].payload == ('error', "RuntimeError('boom')")
     assert runner.cancel() is None
+
+
+def test_rewake_wakes_again_only_for_events_left_waiting():
+    wakes = []
+    runner = JobRunner(lambda job: 'done', lambda: wakes.append(time.monotonic()),
+                       lambda job, exc: None, name='t')
+    assert not runner.rewake(min_age_s=0.0)          # nothing queued
+    job, _ = runner.start(None)
+    job.thread.join(10.0)
+    assert len(wakes) == 1 and runner.pending         # the one wake was "lost"
+    assert not runner.rewake(min_age_s=60.0)          # too recent to count as lost
+    assert runner.rewake(min_age_s=0.0) and len(wakes) == 2 and runner.rewakes == 1
+    assert [e.kind for e in runner.drain()] == [DONE]
+    assert not runner.rewake(min_age_s=0.0) and runner.rewakes == 1
 
 
 def test_cancel_detaches_the_job():

@@ -23,6 +23,8 @@ from typing import Any
 
 #: Event kind of a finished job (its outcome is the payload).
 DONE = 'done'
+#: Seconds queued events may wait after a wake before :meth:`JobRunner.rewake` wakes again.
+REWAKE_AFTER_S = 0.5
 
 
 class Job:
@@ -120,6 +122,8 @@ class JobRunner:
         self._current = None
         self._counter = 0
         self._threads = []
+        self._last_wake = time.monotonic()
+        self.rewakes = 0                  # see rewake()
 
     @property
     def current(self):
@@ -198,10 +202,36 @@ class JobRunner:
         self._signal()
 
     def _signal(self):
+        self._last_wake = time.monotonic()
         try:
             self._wake()
         except Exception:                 # noqa: B902 - the node is already destroyed
             pass
+
+    def rewake(self, min_age_s=REWAKE_AFTER_S):
+        """
+        Wake the executor again if queued events have waited ``min_age_s`` since the last wake.
+
+        A watchdog for a lost wakeup, called from a periodic timer: one wake per event
+        must not be the only thing that can deliver a job's result.  Counted in
+        :attr:`rewakes`.
+
+        Parameters
+        ----------
+        min_age_s : float
+            Seconds since the last wake before events count as forgotten.
+
+        Returns
+        -------
+        bool
+            True if it woke the executor.
+
+        """
+        if self._events.empty() or time.monotonic() - self._last_wake < min_age_s:
+            return False
+        self.rewakes += 1
+        self._signal()
+        return True
 
     def _run(self, job):
         try:

@@ -175,8 +175,7 @@ class MissionBridgeNode(ManagedNode):
                                  lambda job, exc: ('error', exc), name='agwo_mission')
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         period = float(values['diagnostics_period_s'])
-        self.create_timer(period, self._publish_diagnostics,
-                          callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_timer(period, self._on_timer, callback_group=MutuallyExclusiveCallbackGroup())
         if self._config_error:
             self.get_logger().error(self._config_error)
             self._publish_status(FAILED, self._config_error)
@@ -616,6 +615,12 @@ class MissionBridgeNode(ManagedNode):
                 pass
         self._publish_diagnostics()
 
+    def _on_timer(self):
+        if self._runner.rewake():
+            self.get_logger().warning('worker events waited without a wakeup: woke the '
+                                      'executor again')
+        self._publish_diagnostics()
+
     def _publish_diagnostics(self):
         status, settings = dict(self._status), self._settings
         level = logic.diagnostic_level(status, self._config_error)
@@ -624,7 +629,7 @@ class MissionBridgeNode(ManagedNode):
         values = {key: status.get(key) for key in (
             'state', 'reason', 'plan_id', 'goal_id', 'items', 'verified', 'result_name', 'seq',
             'autopilot', 'url')}
-        values.update(self._stats)
+        values.update(self.statistics)
         values.update(lifecycle=self._lifecycle, terrain=self._store.inputs.summary(),
                       connected=self._link.conn is not None,
                       planner_status=('not checked' if not self._planner_topic else
@@ -650,7 +655,7 @@ class MissionBridgeNode(ManagedNode):
     lifecycle_state = property(lambda self: self._lifecycle,
                                doc='``unconfigured``, ``inactive``, ``active`` or '
                                    '``finalized``.')
-    statistics = property(lambda self: dict(self._stats),
+    statistics = property(lambda self: dict(self._stats, rewakes=self._runner.rewakes),
                           doc='Counters and timings (uploads, failures, latencies).')
     configure_error = property(lambda self: self._config_error,
                                doc="Why the parameters or the terrain file were refused ('' "

@@ -746,7 +746,7 @@ class PlannerNode(ManagedNode):
                   'length_m': status.get('length_m'),
                   'iteration': None if progress is None else progress.nit,
                   'terrain': self._terrain.inputs.summary()}
-        values.update(self._stats)
+        values.update(self.statistics)
         array = DiagnosticArray()
         array.header.stamp = self.get_clock().now().to_msg()
         array.status.append(diagnostic_status(f'{self.get_name()}: planner',
@@ -757,6 +757,9 @@ class PlannerNode(ManagedNode):
             pass
 
     def _on_diagnostics_timer(self):
+        if self._runner.rewake():
+            self.get_logger().warning('worker events waited without a wakeup: woke the '
+                                      'executor again')
         now = time.monotonic()
         if self._timer_last is not None and self._runner.current is not None:
             self._timer_gap_max = max(self._timer_gap_max, now - self._timer_last)
@@ -821,7 +824,7 @@ class PlannerNode(ManagedNode):
     @property
     def statistics(self):
         """Return counters and timings (succeeded, failed, preempted, ignored, latencies)."""
-        return dict(self._stats)
+        return dict(self._stats, rewakes=self._runner.rewakes)
 
 
 # ---------------------------------------------------------------------- helpers (worker)
