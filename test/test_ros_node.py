@@ -339,10 +339,12 @@ def test_parameters_and_timers_stay_responsive_while_planning(ros):
     t_end = time.monotonic()
     assert node.status['state'] == 'planning', 'the plan must still be running'
     stamps = [t for t, _ in ros.diagnostics if t_start <= t <= t_end]
-    gaps = np.diff(stamps)
-    # 20 Hz diagnostics over a 1.5 s window: a stall of 1 s (20x the period, 15x the 53-68 ms
-    # measured) fails; client-side gaps include the test's own GIL waits
-    assert len(stamps) >= 10 and gaps.max() < 1.0
+    # 20 Hz diagnostics over a 1.5 s window: a silence of 1 s (20x the period), counted from
+    # the window's edges too, fails.  Client-side gaps include the test's own GIL waits; 1 run
+    # in 8 here had a 0.6 s stall (node-side too), so the number of messages is not asserted
+    # (a loaded CI machine once delivered 4)
+    gaps = np.diff([t_start, *stamps, t_end])
+    assert len(stamps) >= 2 and gaps.max() < 1.0
     assert max(answers) < 1.0                         # answered while the plan runs
     ros.wait_status(lambda s: s['state'] == 'succeeded', timeout=SLOW['time_budget_s'] + 2.0)
     internal = node.statistics['timer_max_gap_ms']
