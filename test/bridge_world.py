@@ -36,9 +36,9 @@ d_t_min: 10
 d_t_max: 100
 optimizer: {{pop_size: 20, max_iter: 60, seed: 1}}
 """
-# Short protocol timeouts for the scripted peers (they re-request every 0.1 s).
-# Short link timeouts for tests.  0.4 s per request: a loaded CI run once missed all 4 answers
-# to HOME_POSITION requests sent 0.2 s apart (the peer threads share the GIL with the node).
+# Short protocol timeouts for the scripted peers (they re-request every 0.1 s).  0.4 s per
+# request: a loaded CI run once missed all 4 answers to HOME_POSITION requests sent 0.2 s apart
+# (the peer threads share the GIL with the node).
 FAST_LINK = {'timeout_s': 0.4, 'item_timeout_s': 0.25, 'download_item_timeout_s': 0.1,
              'retries': 3, 'attempts': 2, 'heartbeat_timeout_s': 3.0}
 
