@@ -480,7 +480,9 @@ def test_a_new_plan_mid_upload_cancels_it_and_cancel_service(ros, world, peers):
     result, _ = ros.call(f'/{NODE_NAME}/cancel')
     assert result.success and result.message == 'cancelling plan 2'
     assert ros.wait_state('cancelled', t0)['reason'] == 'cancelled by ~/cancel'
-    assert wait_for(lambda: MAV_MISSION_OPERATION_CANCELLED in peer.gcs_acks[acks:], 2.0)
+    # the worker sees the cancel within 50 ms; a peer thread starved by a loaded machine once
+    # recorded the ACK more than 2 s later
+    assert wait_for(lambda: MAV_MISSION_OPERATION_CANCELLED in peer.gcs_acks[acks:], 5.0)
     assert peer.uploads == 1 and bridge.status['state'] == 'cancelled'
     # the cancelled worker's own result arrives later and is dropped, not published
     assert wait_for(lambda: bridge.statistics['stale_results'] > stale, 5.0)
